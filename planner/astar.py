@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit
 
 from planner.grid import NEIGHBOUR_OFFSETS, step_lengths_m
-from planner.plan import SearchOutput, SearchProblem
+from planner.problem import SearchOutput, SearchProblem
 
 SQRT2_M1 = math.sqrt(2.0) - 1.0
 

@@ -38,23 +38,15 @@ from numba import njit
 
 from planner.astar import trace_back
 from planner.grid import step_lengths_m
-from planner.plan import SearchOutput, SearchProblem
+from planner.pareto import dominates_kernel
+from planner.problem import SearchOutput, SearchProblem
 
 MODE_NORM = 0
 MODE_PO = 1
 MODE_MATLAB = 2
 
-
-@njit(cache=True)
-def dominates(a: np.ndarray, b: np.ndarray) -> bool:
-    """Weak Pareto dominance for minimisation: ``a <= b`` everywhere and ``a < b`` somewhere."""
-    strict = False
-    for i in range(a.shape[0]):
-        if a[i] > b[i]:
-            return False
-        if a[i] < b[i]:
-            strict = True
-    return strict
+#: Exact comparison for :func:`planner.pareto.dominates_kernel` (a compile-time constant in numba).
+_NO_TOL = np.zeros(8)
 
 
 @njit(cache=True)
@@ -66,14 +58,14 @@ def pareto_front(crit: np.ndarray) -> np.ndarray:
     for i in range(m):
         dominated = False
         for t in range(nf):
-            if dominates(crit[front[t]], crit[i]):
+            if dominates_kernel(crit[front[t]], crit[i], _NO_TOL):
                 dominated = True
                 break
         if dominated:
             continue
         w = 0
         for t in range(nf):
-            if not dominates(crit[i], crit[front[t]]):
+            if not dominates_kernel(crit[i], crit[front[t]], _NO_TOL):
                 front[w] = front[t]
                 w += 1
         front[w] = i
@@ -139,14 +131,8 @@ def select(crit: np.ndarray, order: np.ndarray, mode: int) -> int:
 
 @njit(cache=True)
 def _dom(cn: np.ndarray, a: int, b: int) -> bool:
-    """Node ``a`` weakly dominates node ``b`` on the criteria rows ``cn``."""
-    strict = False
-    for c in range(cn.shape[1]):
-        if cn[a, c] > cn[b, c]:
-            return False
-        if cn[a, c] < cn[b, c]:
-            strict = True
-    return strict
+    """Node ``a`` dominates node ``b`` on the criteria rows ``cn`` (:func:`planner.pareto.dominates`)."""
+    return dominates_kernel(cn[a], cn[b], _NO_TOL)
 
 
 @njit(cache=True)

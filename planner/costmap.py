@@ -56,6 +56,30 @@ def check_grid_size(rows: int, cols: int) -> None:
         )
 
 
+def check_layer_shapes(occupancy: tuple[int, ...], elevation: tuple[int, ...], where: str = "") -> None:
+    """Refuse layer shapes that cannot make a grid: not 2-D, different, or too large for memory.
+
+    Parameters
+    ----------
+    occupancy, elevation
+        The two layers' shapes.
+    where
+        Prefix of the message naming the source (e.g. ``"map file m.npz: "``).
+
+    Raises
+    ------
+    InputError
+        One line naming the problem.
+    """
+    for name, shape in (("occupancy", occupancy), ("elevation", elevation)):
+        if len(shape) != 2:
+            raise InputError(f"{where}{name} must be a 2-D array, got shape {tuple(shape)}")
+    if tuple(occupancy) != tuple(elevation):
+        raise InputError(f"{where}occupancy {tuple(occupancy)} and elevation {tuple(elevation)} "
+                         "have different shapes")
+    check_grid_size(*occupancy)
+
+
 @dataclass(frozen=True, eq=False)
 class Costmap:
     """A grid of square cells with an obstacle mask and terrain layers.
@@ -87,13 +111,7 @@ class Costmap:
             raise InputError(f"cell size must be a positive number of metres, got {cs!r}")
         obstacle = np.asarray(self.obstacle)
         elevation = np.asarray(self.elevation_m, dtype=float)
-        if obstacle.ndim != 2:
-            raise InputError(f"occupancy must be a 2-D array, got shape {obstacle.shape}")
-        if elevation.shape != obstacle.shape:
-            raise InputError(
-                f"occupancy {obstacle.shape} and elevation {elevation.shape} have different shapes"
-            )
-        check_grid_size(*obstacle.shape)
+        check_layer_shapes(obstacle.shape, elevation.shape)
         bad = ~np.isfinite(elevation)
         if bad.any():
             r, c = np.argwhere(bad)[0]

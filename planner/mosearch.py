@@ -42,7 +42,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
@@ -52,9 +52,7 @@ from scipy.sparse.csgraph import dijkstra
 from planner.errors import FrontTooLarge, InputError
 from planner.objectives import OBJECTIVE_NAMES, MoveTables, path_objectives
 from planner.pareto import hypervolume, nondominated_mask, reference_point
-
-if TYPE_CHECKING:
-    from planner.plan import SearchOutput, SearchProblem
+from planner.problem import SearchOutput, SearchProblem
 
 #: Share of the available memory the label arrays may take by default (growth by doubling can
 #: briefly need 1.5 times that).
@@ -625,7 +623,6 @@ def search(
         ``epsilon``, ``method``, ``labels_expanded``, ``labels_generated``, ``front_objectives``,
         ``hypervolume``, ``reference_point`` and ``heuristic_time_s``.
     """
-    from planner.plan import SearchOutput
 
     tables = problem.tables
     names = check_objectives(objectives, tables)

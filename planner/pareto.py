@@ -24,11 +24,12 @@ from typing import TYPE_CHECKING
 
 import moocore
 import numpy as np
+from numba import njit
 
 from planner.objectives import path_objectives
 
 if TYPE_CHECKING:
-    from planner.plan import PlanResult, SearchProblem
+    from planner.problem import PlanResult, SearchProblem
 
 #: Fraction of the front's range by which the default reference point lies beyond the nadir.
 REFERENCE_MARGIN = 0.1
@@ -57,9 +58,26 @@ def equal(a: np.ndarray, b: np.ndarray, tol: np.ndarray | None = None) -> bool:
     return bool(np.all(np.abs(a - b) <= _tol(tol, a.size)))
 
 
+@njit(cache=True)
+def dominates_kernel(a: np.ndarray, b: np.ndarray, tol: np.ndarray) -> bool:
+    """Compiled :func:`dominates` (``tol`` an array of the vectors' length; zeros for exact)."""
+    strict = False
+    for i in range(a.shape[0]):
+        if a[i] > b[i] + tol[i]:
+            return False
+        if a[i] < b[i] - tol[i]:
+            strict = True
+    return strict
+
+
 def dominates(a: np.ndarray, b: np.ndarray, tol: np.ndarray | None = None) -> bool:
-    """Whether ``a`` dominates ``b``: weakly better everywhere and not equal (within ``tol``)."""
-    return weakly_dominates(a, b, tol) and not equal(a, b, tol)
+    """Whether ``a`` dominates ``b``: weakly better everywhere and not equal (within ``tol``).
+
+    The one definition of dominance in the project; the searches call :func:`dominates_kernel`.
+    """
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    return bool(dominates_kernel(a, b, np.ascontiguousarray(_tol(tol, a.size), dtype=float)))
 
 
 def nondominated_mask(points: np.ndarray, tol: np.ndarray | None = None) -> np.ndarray:

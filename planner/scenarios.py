@@ -20,7 +20,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -41,6 +40,7 @@ from planner.terrain import (
     random_obstacles,
     spectral_terrain,
 )
+from planner.tomlfile import read_toml
 
 PAPER_SIM_COUNT = 80
 PAPER_SIM_TERRAINS = 8
@@ -299,12 +299,7 @@ class _Spec:
 
 def _load_toml(path: Path, seed: int | None, sun_override: Sun | None,
                start: tuple[int, int] | None, goal: tuple[int, int] | None) -> Scenario:
-    try:
-        raw = tomllib.loads(path.read_text())
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"scenario file {path} cannot be read: {exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"scenario file {path} is not valid TOML: {exc}") from None
+    raw = read_toml(path, "scenario file")
     known = {"name", "map", "generator", "seed", "obstacle_fraction", "sun", "rover",
              "gravity_mps2", "start", "goal", "relief_m", "index", "rows", "cols", "cell_size_m",
              "slope_limit", "dem"}

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from planner.costmap import check_grid_size
+from planner.costmap import check_grid_size, check_layer_shapes
 from planner.errors import InputError
 
 log = logging.getLogger(__name__)
@@ -194,17 +194,11 @@ def load_npz(path: Path) -> dict[str, object]:
             # Read every array's header before loading anything: a huge or mismatched array is
             # refused without allocating it.
             headers = {key: _npz_header(zf, names[key]) for key in ("occupancy", "elevation")}
-            shapes = {key: shape for key, (shape, _) in headers.items()}
-            for key, (shape, dtype) in headers.items():
+            for key, (_, dtype) in headers.items():
                 if dtype.hasobject:
                     raise InputError(f"map file {path}: {key} holds Python objects, which would need "
                                      "unpickling; maps must be plain numeric arrays")
-                if len(shape) != 2:
-                    raise InputError(f"map file {path}: {key} must be 2-D, got shape {shape}")
-                check_grid_size(*shape)
-            if shapes["occupancy"] != shapes["elevation"]:
-                raise InputError(f"map file {path}: occupancy {shapes['occupancy']} and elevation "
-                                 f"{shapes['elevation']} have different shapes")
+            check_layer_shapes(headers["occupancy"][0], headers["elevation"][0], f"map file {path}: ")
         with np.load(path, allow_pickle=False) as data:
             occ = np.asarray(data["occupancy"])
             elev = np.asarray(data["elevation"])
@@ -224,12 +218,6 @@ def load_npz(path: Path) -> dict[str, object]:
     except (zipfile.BadZipFile, OSError, ValueError, KeyError, EOFError) as exc:
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise InputError(f"map file {path} is not a valid .npz map: {msg}") from None
-    if occ.ndim != 2:
-        raise InputError(f"map file {path}: occupancy must be 2-D, got shape {occ.shape}")
-    if elev.shape != occ.shape:
-        raise InputError(
-            f"map file {path}: occupancy {occ.shape} and elevation {elev.shape} have different shapes"
-        )
     for key, arr in (("occupancy", occ), ("elevation", elev)):
         if arr.dtype != bool and not (np.issubdtype(arr.dtype, np.integer)
                                       or np.issubdtype(arr.dtype, np.floating)):

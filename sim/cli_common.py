@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 
-from planner.errors import InputError
 from planner.scenarios import Scenario, load_scenario
 
 
@@ -36,14 +35,3 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
     """Build the scenario the shared arguments describe (raises ``InputError``)."""
     return load_scenario(args.scenario, seed=args.seed, sun_azimuth_deg=args.sun_azimuth,
                          sun_elevation_deg=args.sun_elevation, start=args.start, goal=args.goal)
-
-
-def check_algorithms(names: list[str], known: dict[str, str]) -> list[str]:
-    """Validate algorithm names, keeping order and dropping repeats."""
-    out: list[str] = []
-    for n in names:
-        if n not in known:
-            raise InputError(f"unknown algorithm {n!r} (choose from {', '.join(known)})")
-        if n not in out:
-            out.append(n)
-    return out

@@ -22,9 +22,9 @@ from planner.errors import InputError
 from planner.mosearch import check_objectives
 from planner.objectives import path_objectives
 from planner.pareto import Judgement, judge_results
-from planner.plan import ALGORITHMS, PlanResult, SearchProblem, plan_all, prepare
+from planner.plan import ALGORITHMS, PlanResult, SearchProblem, check_algorithms, plan_all, prepare
 from planner.scenarios import Scenario
-from sim.cli_common import add_scenario_arguments, check_algorithms, scenario_from_args
+from sim.cli_common import add_scenario_arguments, scenario_from_args
 
 HELP = "plan paths on a scenario (no simulation)"
 DEFAULT_ALGORITHMS = ("astar", "astar-norm", "astar-po")
@@ -192,7 +192,7 @@ def write_plot(path: Path, problem: SearchProblem, results: list[PlanResult], ob
 
 def run(args: argparse.Namespace) -> int:
     """Run ``rover plan``; exit 0 when every algorithm found a path, 1 when the goal is unreachable."""
-    algorithms = check_algorithms(args.algorithm or list(DEFAULT_ALGORITHMS), ALGORITHMS)
+    algorithms = check_algorithms(args.algorithm or list(DEFAULT_ALGORITHMS))
     scenario = scenario_from_args(args)
     problem = prepare(scenario, args.corner_cutting)
     options = {"pareto": pareto_options(args, algorithms, problem)}

@@ -22,8 +22,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from planner.plan import ALGORITHMS
-from sim.cli_common import add_scenario_arguments, check_algorithms, scenario_from_args
+from planner.plan import ALGORITHMS, check_algorithms
+from sim.cli_common import add_scenario_arguments, scenario_from_args
 
 HELP = "plan, simulate every path in MuJoCo and compare planned with simulated costs"
 
@@ -93,7 +93,7 @@ def run(args: argparse.Namespace) -> int:
     from sim.runfiles import ensure_log_dir, run_stem, write_json_atomic
     from sim.scene import check_model_matches, load_rover_spec
 
-    algorithms = check_algorithms(args.algorithm or default_algorithms(), ALGORITHMS)
+    algorithms = check_algorithms(args.algorithm or default_algorithms())
     if args.max_paths is not None and args.max_paths < 1:
         raise InputError(f"--max-paths must be at least 1, got {args.max_paths}")
     jobs = args.jobs if args.jobs is not None else min(2, os.cpu_count() or 1)

@@ -45,7 +45,6 @@ import os
 import re
 import signal
 import time
-import tomllib
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass, field, fields
@@ -55,6 +54,7 @@ from typing import Any
 import numpy as np
 
 from planner.errors import InputError
+from planner.tomlfile import read_toml
 
 #: Version of the JSONL record layout (part of the fingerprint).
 RECORD_VERSION = 1
@@ -273,10 +273,9 @@ def make_spec(
 
     Unknown algorithms or scenarios are an ``InputError``; repeated grid points are kept once.
     """
-    from planner.plan import ALGORITHMS
-    from sim.cli_common import check_algorithms
+    from planner.plan import check_algorithms
 
-    algorithms = tuple(check_algorithms(list(config.algorithms), ALGORITHMS))
+    algorithms = tuple(check_algorithms(list(config.algorithms)))
     if not algorithms:
         raise InputError("a sweep needs at least one algorithm")
     if not (math.isfinite(config.epsilon) and config.epsilon >= 0):
@@ -337,14 +336,7 @@ def load_sweep(path: Path | str, simulate: bool | None = None) -> SweepSpec:
     ``simulate`` overrides the file's ``simulate`` key.
     """
     path = Path(path)
-    try:
-        doc = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise InputError(f"sweep file {path} does not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"sweep file {path} cannot be read: {exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"sweep file {path} is not valid TOML: {exc}") from None
+    doc = read_toml(path, "sweep file")
     grid_keys = {"scenarios", "seeds", "sun_azimuth_deg"}
     unknown = sorted(set(doc) - {"name", "algorithms", "simulate", "corner_cutting", "pareto", "grid"} - grid_keys)
     if unknown:

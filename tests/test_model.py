@@ -96,8 +96,16 @@ def test_geometry_matches_rover_params(model: mujoco.MjModel) -> None:
     mat = np.zeros(9)
     mujoco.mju_quat2Mat(mat, model.site_quat[site])
     np.testing.assert_allclose(mat.reshape(3, 3)[:, 2], p.panel_normal_body, atol=1e-9)
-    assert p.panel_tilt_deg > 0  # tilted towards the rear: normal has a negative x component
-    assert p.panel_normal_body[0] == pytest.approx(-math.sin(math.radians(p.panel_tilt_deg)))
+    # independently of RoverParams' formula: the compiled panel, with the rover level and facing +x,
+    # faces up and to the rear at the design file's tilt angle
+    d = mujoco.MjData(model)
+    mujoco.mj_forward(model, d)
+    chassis_z = d.xmat[root].reshape(3, 3)[:, 2]
+    normal = d.site_xmat[site].reshape(3, 3)[:, 2]
+    tilt = math.degrees(math.acos(float(np.clip(normal @ chassis_z, -1, 1))))
+    assert tilt == pytest.approx(design["panel_tilt_deg"], abs=1e-6)
+    forward = d.xmat[root].reshape(3, 3)[:, 0]
+    assert normal @ forward < 0 and abs(normal @ d.xmat[root].reshape(3, 3)[:, 1]) < 1e-9
 
 
 def test_fits_corridor_and_turns_inside_a_cell(model: mujoco.MjModel) -> None:

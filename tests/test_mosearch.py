@@ -150,16 +150,14 @@ def _dijkstra_length(problem: SearchProblem) -> float:
 
 @pytest.mark.parametrize("names", [("length", "climb"), ("climb", "length"), ("length", "climb", "energy")])
 def test_constant_objective_collapses_to_astar(names: tuple[str, ...]) -> None:
-    rng = np.random.default_rng(3)
+    rng = np.random.default_rng(0)  # a map whose goal is reachable (seed 3's is not)
     occ = rng.random((25, 30)) < 0.25
     occ[0, 0] = occ[-1, -1] = False
     sc = from_arrays("flat", occ, np.zeros((25, 30)), 1.0, slope_limit=False)
     problem = prepare(sc)
     paths, front, _ = _front(problem, names)
     expected = _dijkstra_length(problem)
-    if not np.isfinite(expected):
-        assert paths == []
-        return
+    assert np.isfinite(expected), "the test map must have a path, else the collapse is not checked"
     assert len(paths) == 1  # climb is 0 everywhere, energy is proportional to length
     j = names.index("length")
     assert front[0, j] == pytest.approx(expected, abs=1e-9)

@@ -15,12 +15,12 @@ from planner.astar_po import (
     MODE_NORM,
     MODE_PO,
     criteria_layers,
-    dominates,
     paper_kernel,
     pareto_front,
     select,
 )
 from planner.grid import step_lengths_m
+from planner.pareto import dominates
 from planner.plan import SINGLE_PATH_ALGORITHMS, plan, prepare
 from planner.scenarios import load_scenario
 
@@ -127,12 +127,19 @@ def test_incremental_front_matches_recomputed(name: str) -> None:
 
 
 def test_paper_goal_test_at_generation_is_not_optimal_but_astar_is() -> None:
-    # Over the paper's 80 environments textbook A* is never longer than any paper variant.
+    # Over the paper's environments textbook A* is never longer than any paper variant, and the
+    # paper's two selection rules are strictly longer on some (paper-sim:0 by 2.34 m, measured).
+    longer = {a: 0 for a in ("astar-norm", "astar-po", "astar-po-matlab")}
     for k in range(0, 80, 7):
         problem = prepare(load_scenario(f"paper-sim:{k}"))
         best = plan(problem, "astar").paths[0].length_m
-        for a in ("astar-norm", "astar-po", "astar-po-matlab"):
-            assert plan(problem, a).paths[0].length_m >= best - 1e-9
+        for a in longer:
+            length = plan(problem, a).paths[0].length_m
+            assert length >= best - 1e-9
+            longer[a] += length > best + 0.5
+    assert longer["astar-norm"] >= 5 and longer["astar-po"] >= 5
+    # the MATLAB code's rule is uniform-cost search: its goal test at generation costs nothing here
+    assert longer["astar-po-matlab"] == 0
 
 
 def test_start_equals_goal() -> None:
