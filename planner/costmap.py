@@ -74,10 +74,10 @@ def check_layer_shapes(occupancy: tuple[int, ...], elevation: tuple[int, ...], w
     for name, shape in (("occupancy", occupancy), ("elevation", elevation)):
         if len(shape) != 2:
             raise InputError(f"{where}{name} must be a 2-D array, got shape {tuple(shape)}")
+        check_grid_size(*shape)
     if tuple(occupancy) != tuple(elevation):
         raise InputError(f"{where}occupancy {tuple(occupancy)} and elevation {tuple(elevation)} "
                          "have different shapes")
-    check_grid_size(*occupancy)
 
 
 @dataclass(frozen=True, eq=False)
