@@ -26,8 +26,8 @@ import numpy as np
 
 from planner.plan import plan, prepare
 from planner.scenarios import load_scenario
-from sim.calibrate import calibrated_rover
-from sim.episode import run_episode
+from sim.physics.calibrate import calibrated_rover
+from sim.physics.episode import run_episode
 
 
 def main() -> int:

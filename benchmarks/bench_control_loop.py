@@ -1,6 +1,6 @@
 """Control-loop overhead: a full episode's physics steps per second over ``mj_step`` alone.
 
-The episode (:func:`sim.episode.simulate`: sensor recording, controller, failure checks and the
+The episode (:func:`sim.physics.episode.simulate`: sensor recording, controller, failure checks and the
 meters computed afterwards) runs on the ``mars`` scene along the ``astar-po`` path. The baseline
 then replays the episode's recorded wheel commands on a fresh ``MjData`` of the same model, calling
 only ``mj_step`` (MuJoCo is deterministic, so it steps through the same states and contacts).
@@ -21,8 +21,8 @@ import numpy as np
 
 from planner.plan import plan
 from planner.scenarios import load_scenario
-from sim.episode import EpisodeConfig, simulate
-from sim.scene import build_scene
+from sim.physics.episode import EpisodeConfig, simulate
+from sim.physics.scene import build_scene
 
 
 def main() -> int:

@@ -10,7 +10,7 @@ printed is an upper bound). Goal: the recording adds at most 5 %.
 
 With ``--real`` it times the real thing instead: the scenario is planned with ``--algorithm``
 (default ``astar-norm`` and ``astar-po``), up to ``--episodes`` paths are driven by the episode
-runner (``sim.episode.run_episode``) and the recording calls are timed against the episodes.
+runner (``sim.physics.episode.run_episode``) and the recording calls are timed against the episodes.
 
 Run: ``python benchmarks/bench_logging.py [--episodes 4] [--steps 20000] [--real]``.
 """
@@ -30,8 +30,8 @@ from planner.grid import cell_to_world
 from planner.objectives import PathMetrics
 from planner.plan import PlanResult
 from planner.scenarios import Scenario, load_scenario
-from sim.recording import RunRecording, verify_rrd
-from sim.trace import EpisodeTrace
+from sim.physics.trace import EpisodeTrace
+from sim.recording.session import RunRecording, verify_rrd
 
 GOAL = 0.05
 
@@ -181,9 +181,9 @@ def record(path: Path, sc: Scenario, plans: list[PlanResult], traces: list[Episo
 
 def real_run(sc: Scenario, algorithms: list[str], episodes: int, path: Path) -> None:
     """Plan, drive up to ``episodes`` paths with the episode runner and record them; print the times."""
-    from sim.cmd_plan import run_plans
-    from sim.compare import Comparison, summary_markdown
-    from sim.episode import EpisodeConfig, run_episode
+    from sim.cli.plan import run_plans
+    from sim.experiments.compare import Comparison, summary_markdown
+    from sim.physics.episode import EpisodeConfig, run_episode
 
     results = run_plans(sc, algorithms, False)
     sim_s = 0.0
@@ -212,7 +212,7 @@ def real_run(sc: Scenario, algorithms: list[str], episodes: int, path: Path) -> 
     log_s += time.perf_counter() - t0
     ratio = log_s / sim_s
     print(f"scenario {sc.name}: {len(comparisons)} real episodes, {steps} recorded steps")
-    print(f"episodes (sim.episode.run_episode): {sim_s:.2f} s; recording: {log_s * 1000:.0f} ms; file "
+    print(f"episodes (sim.physics.episode.run_episode): {sim_s:.2f} s; recording: {log_s * 1000:.0f} ms; file "
           f"{path.stat().st_size / 1e6:.1f} MB, verify: {verify_rrd(path) or 'ok'}")
     print(f"overhead: {100 * ratio:.2f} % of the simulation time (goal <= {100 * GOAL:.0f} %): "
           f"{'PASS' if ratio <= GOAL else 'FAIL'}")

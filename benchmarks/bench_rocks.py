@@ -15,7 +15,7 @@ import numpy as np
 
 from planner.plan import plan
 from planner.scenarios import load_scenario
-from sim.scene import build_scene
+from sim.physics.scene import build_scene
 
 
 def step_time_us(model: mujoco.MjModel, steps: int) -> float:

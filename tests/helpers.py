@@ -23,10 +23,10 @@ def random_scenario(
 
 
 def interrupt_episode_on_call(monkeypatch, n: int) -> None:  # noqa: ANN001
-    """Make ``sim.episode.run_episode`` raise KeyboardInterrupt on its ``n``-th call (Ctrl-C mid-run)."""
-    import sim.episode
+    """Make ``sim.physics.episode.run_episode`` raise KeyboardInterrupt on its ``n``-th call (Ctrl-C mid-run)."""
+    import sim.physics.episode
 
-    real = sim.episode.run_episode
+    real = sim.physics.episode.run_episode
     calls: list[int] = []
 
     def interrupted(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
@@ -35,7 +35,7 @@ def interrupt_episode_on_call(monkeypatch, n: int) -> None:  # noqa: ANN001
             raise KeyboardInterrupt
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(sim.episode, "run_episode", interrupted)
+    monkeypatch.setattr(sim.physics.episode, "run_episode", interrupted)
 
 
 def png_has_colour(path, rgb: tuple[float, float, float], region: tuple[float, float] = (0.0, 1.0),

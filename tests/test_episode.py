@@ -13,9 +13,9 @@ from planner.objectives import path_metrics
 from planner.rover import DESIGN_FILE, MARS_GRAVITY_MPS2, RoverParams
 from planner.scenarios import Scenario, from_arrays
 from planner.sun import Sun
-from sim import meters
-from sim.episode import EpisodeConfig, run_episode
-from sim.trace import OUTCOMES
+from sim.physics import meters
+from sim.physics.episode import EpisodeConfig, run_episode
+from sim.physics.trace import OUTCOMES
 
 SUN = Sun(70.0, 30.0)
 #: Physical rolling resistance of the wheel contacts in models/rover.xml (the design value).
@@ -162,8 +162,8 @@ def test_meters() -> None:
 
 
 def test_diverging_simulation_is_unstable_outcome(tmp_path, monkeypatch) -> None:  # noqa: ANN001
-    from sim.episode import simulate
-    from sim.scene import build_scene
+    from sim.physics.episode import simulate
+    from sim.physics.scene import build_scene
 
     monkeypatch.chdir(tmp_path)  # MuJoCo writes MUJOCO_LOG.TXT into the working folder
     sc = _scenario(np.zeros((3, 8)))

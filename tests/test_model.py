@@ -13,8 +13,8 @@ import pytest
 from planner.errors import InputError
 from planner.rover import DESIGN_FILE, RoverParams
 from planner.scenarios import from_arrays
-from sim.episode import warning_counts
-from sim.scene import ROVER_XML, WHEELS, build_scene, load_rover_spec
+from sim.physics.episode import warning_counts
+from sim.physics.scene import ROVER_XML, WHEELS, build_scene, load_rover_spec
 
 
 @pytest.fixture(scope="module")

@@ -20,9 +20,10 @@ from planner.grid import cell_to_world
 from planner.objectives import PathMetrics
 from planner.plan import PlanResult
 from planner.scenarios import Scenario, paper_sim
-from sim import cmd_view
+from sim.cli import view as cmd_view
 from sim.cli import main as cli_main
-from sim.recording import (
+from sim.physics.trace import EpisodeTrace
+from sim.recording.session import (
     RunRecording,
     check_rerun_enabled,
     episode_name,
@@ -30,7 +31,6 @@ from sim.recording import (
     terrain_mesh,
     verify_rrd,
 )
-from sim.trace import EpisodeTrace
 
 ALGORITHMS = ["astar", "pareto"]
 SERIES_ENTITIES = (
@@ -255,7 +255,7 @@ def test_failed_episode_series_and_bad_series(tmp_path: Path, scenario: Scenario
     empty = fake_trace(scenario, "pareto", 1, 10)
     empty.series.clear()
     path = tmp_path / "odd.rrd"
-    with caplog.at_level(logging.WARNING, logger="sim.recording"):
+    with caplog.at_level(logging.WARNING, logger="sim.recording.session"):
         write_run(path, scenario, [tipped, bad, empty, fake_trace(scenario, "astar", 0, 30)])
     assert verify_rrd(path) is None
     assert "speed_mps" in caplog.text

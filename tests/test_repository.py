@@ -57,7 +57,7 @@ def test_logs_folder_kept_but_ignored() -> None:
 
 
 def test_run_stem_names_scenario_seed_and_time() -> None:
-    from sim.runfiles import run_stem
+    from sim.experiments.runfiles import run_stem
 
     stem = run_stem("paper-sim:3", 7, when=1765603381.25)
     assert stem == "paper-sim-3_seed7_20251213T052301-250"

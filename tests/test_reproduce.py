@@ -11,8 +11,8 @@ from helpers import png_has_colour
 
 from planner.errors import InputError
 from sim.cli import main
-from sim.paper_table import TABLE_1, paper_row
-from sim.reproduce import (
+from sim.experiments.paper_table import TABLE_1, paper_row
+from sim.experiments.reproduce import (
     Stat,
     build_table,
     claims,
@@ -23,7 +23,7 @@ from sim.reproduce import (
     write_report,
     write_rows_csv,
 )
-from sim.sweep import Row, run_sweep
+from sim.experiments.sweep import Row, run_sweep
 
 #: Table 1 of the paper, typed in again from the PDF for this test.
 PUBLISHED = {
@@ -148,7 +148,7 @@ def test_cli_reproduce_no_sim_and_bad_out(tmp_path: Path, capsys: pytest.Capture
 
 
 def test_fronts_figure_draws_simulated_points(small: tuple, tmp_path: Path) -> None:
-    from sim.reproduce import figure_fronts
+    from sim.experiments.reproduce import figure_fronts
 
     _, _, outcome = small
     records = json.loads(json.dumps(outcome.records))

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from sim.controller import ControllerParams, PathFollower, wrap_angle
+from sim.physics.controller import ControllerParams, PathFollower, wrap_angle
 
 
 def _follower(points: list[tuple[float, float]], slope: float = 0.0, **kw: float) -> PathFollower:

@@ -13,7 +13,7 @@ from helpers import interrupt_episode_on_call
 from planner.objectives import path_metrics
 from planner.rover import MARS_GRAVITY_MPS2, RoverParams
 from sim import cli
-from sim.calibrate import CaseResult, calibrated_rover, calibration_cases, fit, path_regressors
+from sim.physics.calibrate import CaseResult, calibrated_rover, calibration_cases, fit, path_regressors
 
 
 @pytest.fixture

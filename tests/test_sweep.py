@@ -11,7 +11,7 @@ import pytest
 
 from planner.errors import InputError
 from sim.cli import main
-from sim.sweep import (
+from sim.experiments.sweep import (
     RAY_MISSING,
     Item,
     SweepConfig,

@@ -24,7 +24,7 @@ from planner.objectives import path_objectives
 from planner.pareto import Judgement, judge_results
 from planner.plan import ALGORITHMS, PlanResult, SearchProblem, check_algorithms, plan_all, prepare
 from planner.scenarios import Scenario
-from sim.cli_common import add_scenario_arguments, scenario_from_args
+from sim.cli.common import add_scenario_arguments, scenario_from_args
 
 HELP = "plan paths on a scenario (no simulation)"
 DEFAULT_ALGORITHMS = ("astar", "astar-norm", "astar-po")
@@ -171,7 +171,7 @@ def pareto_options(args: argparse.Namespace, algorithms: list[str], problem: Sea
 
 def write_plot(path: Path, problem: SearchProblem, results: list[PlanResult], objectives: str | None) -> None:
     """The ``--plot`` figure: the front (if any) and the single paths, in objective space and on the map."""
-    from sim.figures import plot_front
+    from sim.recording.figures import plot_front
 
     front = next((r for r in results if "front_objectives" in r.extra), None)
     if front is not None:

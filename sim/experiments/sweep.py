@@ -69,15 +69,16 @@ _RANGE = re.compile(r"paper-sim:(\d+)-(\d+)(?:/(\d+))?")
 
 
 #: Files whose content decides an item's result (relative to the repository root): the planner,
-#: its rover data and calibration, the simulator and the rover model.
-INPUT_FILES = ("planner/*.py", "planner/data/*", "models/*.xml", "sim/episode.py", "sim/scene.py",
-               "sim/controller.py", "sim/meters.py", "sim/compare.py", "sim/trace.py", "sim/sweep.py")
+#: its rover data and calibration, the physics, the ground-truth world, the experiments (pipeline,
+#: comparison, sweep) and the rover model. A test checks that every module an item imports is covered.
+INPUT_FILES = ("planner/*.py", "planner/data/*", "models/*.xml", "sim/physics/*.py", "sim/world/*.py",
+               "sim/experiments/*.py")
 
 
 def inputs_digest() -> str:
     """Hash of the :data:`INPUT_FILES`: a changed planner, calibration or simulator starts a new
     results file instead of mixing rows computed by two versions."""
-    root = Path(__file__).resolve().parent.parent
+    root = Path(__file__).resolve().parents[2]
     h = hashlib.sha256()
     for pattern in INPUT_FILES:
         for f in sorted(root.glob(pattern)):
@@ -164,7 +165,7 @@ class Row:
     ``pareto``). The ``sim_*`` columns (``None`` without simulation) describe the path's episode, or
     for ``pareto`` all of the front's episodes: ``sim_success`` is the fraction that reached the
     goal, ``sim_energy_j`` the least and ``sim_incidence`` the best of the reached ones, the errors
-    means over all. Errors follow :class:`sim.compare.Comparison`: ``energy_rel_error = (planned -
+    means over all. Errors follow :class:`sim.experiments.compare.Comparison`: ``energy_rel_error = (planned -
     simulated electrical) / simulated``, ``incidence_error = planned - simulated``.
     ``time_s`` is the search's wall-clock time.
     """
@@ -260,8 +261,8 @@ def pareto_available() -> bool:
 
 
 def simulator_available() -> bool:
-    """Whether the MuJoCo episode runner (``sim.episode``) is installed."""
-    return importlib.util.find_spec("sim.episode") is not None
+    """Whether the MuJoCo episode runner (``sim.physics.episode``) is installed."""
+    return importlib.util.find_spec("sim.physics.episode") is not None
 
 
 def make_spec(
@@ -281,7 +282,7 @@ def make_spec(
     if not (math.isfinite(config.epsilon) and config.epsilon >= 0):
         raise InputError(f"pareto epsilon must be a non-negative number, got {config.epsilon}")
     if config.simulate and not simulator_available():
-        raise InputError("the simulator (sim.episode) is not installed; use --no-sim")
+        raise InputError("the simulator (sim.physics.episode) is not installed; use --no-sim")
     config = SweepConfig(algorithms, config.simulate, tuple(config.objectives), float(config.epsilon),
                          config.corner_cutting)
     items: dict[str, Item] = {}
@@ -428,7 +429,7 @@ def run_item(item: Item, config: SweepConfig) -> dict[str, Any]:
             if simulate is not None:
                 if p.cells not in episodes:
                     episodes[p.cells] = simulate(scenario, cells, r.algorithm, k)
-                from sim.compare import Comparison
+                from sim.experiments.compare import Comparison
 
                 comp = Comparison(r.algorithm, k, p, episodes[p.cells])
                 comps.append(comp)
@@ -481,7 +482,7 @@ def _row(item: Item, r: Any, judged: Any, comps: list[Any]) -> Row:
 def _simulator() -> Callable[[Any, np.ndarray, str, int], Any]:
     """``simulate(scenario, cells, algorithm, path_index) -> EpisodeTrace`` (looked up lazily)."""
     try:
-        from sim.episode import run_episode
+        from sim.physics.episode import run_episode
     except ImportError as exc:
         raise InputError(f"the simulator cannot be imported ({exc}); use --no-sim") from None
 
@@ -632,7 +633,7 @@ def run_sweep(
     -------
     SweepOutcome
     """
-    from sim.runfiles import ensure_log_dir
+    from sim.experiments.runfiles import ensure_log_dir
 
     if backend not in BACKENDS:
         raise InputError(f"unknown backend {backend!r} (choose from {', '.join(BACKENDS)})")

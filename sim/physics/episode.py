@@ -1,20 +1,20 @@
 """Drive the rover along one planned path in MuJoCo and measure what it really cost.
 
-``run_episode(scenario, cells)`` builds the scene (:mod:`sim.scene`), lets the rover settle,
+``run_episode(scenario, cells)`` builds the scene (:mod:`sim.physics.scene`), lets the rover settle,
 then runs the control loop: every ``control_period_steps`` physics steps it records the sensor
-vector into a preallocated array, asks the :class:`~sim.controller.PathFollower` for a speed and
+vector into a preallocated array, asks the :class:`~sim.physics.controller.PathFollower` for a speed and
 yaw rate, mixes them into wheel speeds and checks for failures. Everything else (energy, incidence,
 cross-track error, contacts) is computed from the recorded samples afterwards, in NumPy, so the
 loop costs little next to the physics.
 
-Outcomes (:data:`sim.trace.OUTCOMES`): ``reached`` (the follower arrived at the goal cell centre),
+Outcomes (:data:`sim.physics.trace.OUTCOMES`): ``reached`` (the follower arrived at the goal cell centre),
 ``tipped`` (body tilt beyond ``tip_deg``), ``stuck`` (less than ``stuck_progress_m`` of progress
 along the path and no turning for ``stuck_window_s``), ``timeout``, ``left-map`` and
 ``unstable`` (NaN state, a MuJoCo warning, or a MuJoCo error). A failed episode is a result with
 its reason, never an exception; only bad input (a bad model file, a path off the map) raises
 :class:`~planner.errors.InputError`.
 
-Series in the trace beyond those :class:`~sim.trace.EpisodeTrace` lists: ``electrical_power_w``,
+Series in the trace beyond those :class:`~sim.physics.trace.EpisodeTrace` lists: ``electrical_power_w``,
 ``progress_m`` (arc length along the planned polyline), ``tilt_deg``, ``rock_contact`` (0/1 per row)
 and ``wheel_cmd_radps`` (``(T, 2)`` left/right wheel speed commanded for the period that starts at
 that row). Rows are sampled once per control period, after the physics steps; energies integrate
@@ -36,10 +36,10 @@ import numpy as np
 from planner.grid import cell_to_world
 from planner.objectives import path_moves_costs
 from planner.scenarios import Scenario
-from sim import meters
-from sim.controller import ControllerParams, PathFollower
-from sim.scene import WHEELS, Scene, build_scene
-from sim.trace import EpisodeTrace
+from sim.physics import meters
+from sim.physics.controller import ControllerParams, PathFollower
+from sim.physics.scene import WHEELS, Scene, build_scene
+from sim.physics.trace import EpisodeTrace
 
 
 @dataclass(frozen=True)

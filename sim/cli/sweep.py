@@ -68,7 +68,7 @@ def sigterm_as_interrupt() -> Iterator[None]:
 
 @contextmanager
 def progress_bar(description: str, enabled: bool = True) -> Iterator[Callable[[int, int, str | None], None]]:
-    """A rich progress bar on stderr (items done, rate, time left) as a :func:`sim.sweep.run_sweep` callback."""
+    """A rich progress bar on stderr (items done, rate, time left): a ``run_sweep`` progress callback."""
     from rich.console import Console
     from rich.progress import (
         BarColumn,
@@ -110,8 +110,8 @@ def progress_bar(description: str, enabled: bool = True) -> Iterator[Callable[[i
 
 def run(args: argparse.Namespace) -> int:
     """Run ``rover sweep``; exit 0 when every item ran (a failed episode is a result)."""
-    from sim.reproduce import write_rows
-    from sim.sweep import load_sweep, run_sweep
+    from sim.experiments.reproduce import write_rows
+    from sim.experiments.sweep import load_sweep, run_sweep
 
     spec = load_sweep(args.file, simulate=args.simulate)
     out = args.out or Path("logs") / f"sweep-{spec.name}"

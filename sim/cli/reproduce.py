@@ -15,7 +15,7 @@ import shlex
 import sys
 from pathlib import Path
 
-from sim.cmd_sweep import add_parallel_arguments, default_workers, progress_bar, sigterm_as_interrupt
+from sim.cli.sweep import add_parallel_arguments, default_workers, progress_bar, sigterm_as_interrupt
 
 HELP = "reproduce the paper's Table 1 with physics columns (paper-sim 0..79 and mars at 70/250 deg)"
 
@@ -36,19 +36,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``rover reproduce``; exit 0 when every item ran."""
-    from sim.reproduce import claims_markdown, parse_environments, reproduce_spec, write_report
+    from sim.experiments.reproduce import claims_markdown, parse_environments, reproduce_spec, write_report
 
     spec = reproduce_spec(args.runs, parse_environments(args.environments), simulate=args.simulate,
                           mars=args.mars)
     out = args.out or Path("logs") / ("reproduce" if args.simulate else "reproduce-no-sim")
     with sigterm_as_interrupt(), progress_bar("reproduce", enabled=sys.stderr.isatty()) as update:
-        from sim.sweep import run_sweep
+        from sim.experiments.sweep import run_sweep
 
         outcome = run_sweep(spec, out, workers=default_workers(args.workers), backend=args.backend,
                             address=args.address, progress=update, time_limit_s=args.time_limit)
     command = "rover reproduce " + shlex.join(sys.argv[2:]) if sys.argv[1:2] == ["reproduce"] else None
     doc = write_report(outcome, spec, out, command=command, make_figures=args.figures)
-    from sim.reproduce import Claim
+    from sim.experiments.reproduce import Claim
 
     sys.stdout.write((Path(out) / "table.md").read_text() + "\n")
     sys.stdout.write(claims_markdown([Claim(c["claim"], c["paper"], c["here"], c["holds"], c["margin"])

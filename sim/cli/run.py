@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from planner.plan import ALGORITHMS, check_algorithms
-from sim.cli_common import add_scenario_arguments, scenario_from_args
+from sim.cli.common import add_scenario_arguments, scenario_from_args
 
 HELP = "plan, simulate every path in MuJoCo and compare planned with simulated costs"
 
@@ -65,7 +65,7 @@ def print_table(comparisons: list[Any], title: str, stream: Any) -> None:
     from rich.console import Console
     from rich.table import Table
 
-    from sim.compare import TABLE_COLUMNS, table_rows
+    from sim.experiments.compare import TABLE_COLUMNS, table_rows
 
     table = Table(title=title)
     for col in TABLE_COLUMNS:
@@ -85,13 +85,13 @@ def run(args: argparse.Namespace) -> int:
     from planner.errors import InputError
     from planner.rover import RoverParams
     from sim import LOGS_DIR
-    from sim.calibrate import FITTED
-    from sim.cmd_plan import exit_status, run_plans
-    from sim.compare import Comparison, run_document, summary_markdown
-    from sim.episode import EpisodeConfig
-    from sim.recording import RunRecording, check_rerun_enabled, recording_path
-    from sim.runfiles import ensure_log_dir, run_stem, write_json_atomic
-    from sim.scene import check_model_matches, load_rover_spec
+    from sim.cli.plan import exit_status, run_plans
+    from sim.experiments.compare import Comparison, run_document, summary_markdown
+    from sim.experiments.runfiles import ensure_log_dir, run_stem, write_json_atomic
+    from sim.physics.calibrate import FITTED
+    from sim.physics.episode import EpisodeConfig
+    from sim.physics.scene import check_model_matches, load_rover_spec
+    from sim.recording.session import RunRecording, check_rerun_enabled, recording_path
 
     algorithms = check_algorithms(args.algorithm or default_algorithms())
     if args.max_paths is not None and args.max_paths < 1:
@@ -200,7 +200,7 @@ def _ignore_sigint() -> None:
 
 def _episode_job(job: tuple[Any, ...]) -> Any:
     """Run one episode in a worker process."""
-    from sim.episode import run_episode
+    from sim.physics.episode import run_episode
 
     scenario, cells, algorithm, k, config, model = job
     return run_episode(scenario, cells, algorithm, k, config, model_path=model)
@@ -227,7 +227,7 @@ class _Episodes:
         """The episode's trace (waits for its worker, or runs it here)."""
         if self._pool is not None:
             return self._async[key].get()
-        from sim import episode  # looked up at call time (tests replace run_episode)
+        from sim.physics import episode  # looked up at call time (tests replace run_episode)
 
         scenario, cells, algorithm, k, config, model = self._jobs[key]
         return episode.run_episode(scenario, cells, algorithm, k, config, model_path=model)

@@ -32,7 +32,7 @@ from planner.rover import EARTH_GRAVITY_MPS2, MARS_GRAVITY_MPS2, RoverParams
 from planner.scenarios import Scenario, from_arrays, mars_terrain
 from planner.sun import Sun
 from planner.terrain import normalise, random_obstacles, spectral_terrain
-from sim.episode import EpisodeConfig, run_episode
+from sim.physics.episode import EpisodeConfig, run_episode
 
 #: Keys of ``RoverParams`` that calibration fits.
 FITTED = ("crr", "drive_efficiency", "turn_energy_j_per_rad")

@@ -1,6 +1,6 @@
 """Reproduce the paper's Table 1 with physics columns: environments, rows, aggregation, files, figures.
 
-``rover reproduce`` is a sweep (:mod:`sim.sweep`) over the paper's two experiments:
+``rover reproduce`` is a sweep (:mod:`sim.experiments.sweep`) over the paper's two experiments:
 
 * **Simulation** -- the 80 ``paper-sim:K`` environments (18 x 20 cells; for the simulator 1 m cells
   and a relief of :data:`planner.scenarios.PAPER_SIM_RELIEF_M` = 1 m, Earth gravity), the sun at its
@@ -13,7 +13,7 @@ each with ``runs`` obstacle-layout seeds (``0 .. runs-1``) and the algorithms ``
 ``astar-norm`` (the paper's "A*"), ``astar-po`` ("A*-PO") and ``pareto`` (when installed).
 
 The pipeline writes ``rows.csv`` / ``rows.json`` (one row per environment x algorithm, see
-:class:`sim.sweep.Row`), reads the CSV back to build the table (:func:`build_table`: means with
+:class:`sim.experiments.sweep.Row`), reads the CSV back to build the table (:func:`build_table`: means with
 sample standard deviations per environment group and algorithm, the paper's rows beside them),
 and writes ``table.md``, ``table.csv``, ``claims.md``, ``reproduce.json`` and PNG figures.
 """
@@ -32,8 +32,8 @@ from typing import Any
 import numpy as np
 
 from planner.errors import InputError
-from sim.paper_table import SOURCE, TABLE_1, PaperRow
-from sim.sweep import Row, SweepConfig, SweepOutcome, SweepSpec, make_spec
+from sim.experiments.paper_table import SOURCE, TABLE_1, PaperRow
+from sim.experiments.sweep import Row, SweepConfig, SweepOutcome, SweepSpec, make_spec
 
 #: Algorithms of ``rover reproduce`` in table order.
 ALGORITHMS = ("astar", "astar-norm", "astar-po", "pareto")
@@ -146,7 +146,7 @@ def read_rows_csv(path: Path) -> list[Row]:
 
 def write_rows(outcome: SweepOutcome, out: Path) -> dict[str, Path]:
     """Write ``rows.csv`` and ``rows.json`` (rows plus every planned path) into ``out``."""
-    from sim.runfiles import write_json_atomic
+    from sim.experiments.runfiles import write_json_atomic
 
     out = Path(out)
     csv_path, json_path = out / "rows.csv", out / "rows.json"
@@ -451,7 +451,7 @@ def _paths_of(records: Sequence[dict[str, Any]], item_id: str) -> dict[str, list
 
 def example_item(records: Sequence[dict[str, Any]]) -> str | None:
     """The first ``paper-sim`` item where ``astar-norm`` and ``astar-po`` differ (else the first one)."""
-    from sim.sweep import natural_key
+    from sim.experiments.sweep import natural_key
 
     ids = sorted((r["id"] for r in records if r["id"].startswith("paper-sim:")), key=natural_key)
     for i in ids:
@@ -462,7 +462,7 @@ def example_item(records: Sequence[dict[str, Any]]) -> str | None:
 
 
 def _item(item_id: str) -> Any:
-    from sim.sweep import Item
+    from sim.experiments.sweep import Item
 
     scen, seed, sun = item_id.split("|")
     az = sun.removeprefix("sun=")
@@ -654,7 +654,7 @@ def write_report(outcome: SweepOutcome, spec: SweepSpec, out: Path, command: str
                  make_figures: bool = True) -> dict[str, Any]:
     """Write every output of ``rover reproduce`` into ``out``; the table's computed rows are read
     back from ``rows.csv``. Returns the ``reproduce.json`` document."""
-    from sim.runfiles import write_json_atomic
+    from sim.experiments.runfiles import write_json_atomic
 
     out = Path(out)
     files = write_rows(outcome, out)

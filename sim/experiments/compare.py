@@ -13,7 +13,7 @@ from typing import Any
 
 from planner.objectives import PathMetrics
 from planner.scenarios import Scenario
-from sim.trace import EpisodeTrace
+from sim.physics.trace import EpisodeTrace
 
 SCHEMA = "rover.run/1"
 

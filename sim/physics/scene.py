@@ -34,7 +34,7 @@ from planner.scenarios import Scenario
 #: Default rover model file (``sim.MODELS_DIR / "rover.xml"``; spelled from ``__file__`` because the
 #: editable install makes ``sim`` a namespace package outside the repository root, where
 #: ``sim/__init__.py`` does not run).
-ROVER_XML = Path(__file__).resolve().parent.parent / "models" / "rover.xml"
+ROVER_XML = Path(__file__).resolve().parents[2] / "models" / "rover.xml"
 #: Names the episode runner needs in a rover model.
 WHEELS = ("fl", "fr", "rl", "rr")
 REQUIRED_SENSORS = ("position", "orientation", "panel_normal", "velocity", "gyro",

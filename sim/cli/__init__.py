@@ -1,4 +1,4 @@
-"""The ``rover`` command line: one sub-command per module ``sim/cmd_<name>.py``.
+"""The ``rover`` command line: one sub-command per module ``sim/cli/<name>.py``.
 
 Each command module defines ``HELP`` (one line), ``add_arguments(parser)`` and
 ``run(args) -> int`` and imports anything heavy (MuJoCo, rerun) inside ``run``. Bad input
@@ -34,9 +34,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
     for name in COMMANDS:
         try:
-            module = importlib.import_module(f"sim.cmd_{name}")
+            module = importlib.import_module(f"sim.cli.{name}")
         except ModuleNotFoundError as exc:
-            if exc.name == f"sim.cmd_{name}":
+            if exc.name == f"sim.cli.{name}":
                 continue
             raise
         p = sub.add_parser(name, help=module.HELP, description=module.HELP)
@@ -64,6 +64,3 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:
         return 0
 
-
-if __name__ == "__main__":
-    sys.exit(main())

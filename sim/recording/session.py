@@ -53,7 +53,7 @@ import numpy as np
 
 from planner.errors import InputError
 from planner.grid import cell_to_world
-from sim.runfiles import ensure_log_dir
+from sim.experiments.runfiles import ensure_log_dir
 
 if TYPE_CHECKING:
     import rerun as rr
@@ -61,7 +61,7 @@ if TYPE_CHECKING:
     from planner.plan import PlanResult
     from planner.rover import RoverParams
     from planner.scenarios import Scenario
-    from sim.trace import EpisodeTrace
+    from sim.physics.trace import EpisodeTrace
 
 log = logging.getLogger(__name__)
 
@@ -112,7 +112,7 @@ def recording_path(log_dir: Path, stem: str) -> Path:
     log_dir
         The log folder (``--log-dir``, default :data:`sim.LOGS_DIR`).
     stem
-        The run's file stem (:func:`sim.runfiles.run_stem`).
+        The run's file stem (:func:`sim.experiments.runfiles.run_stem`).
 
     Raises
     ------
