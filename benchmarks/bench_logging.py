@@ -181,11 +181,11 @@ def record(path: Path, sc: Scenario, plans: list[PlanResult], traces: list[Episo
 
 def real_run(sc: Scenario, algorithms: list[str], episodes: int, path: Path) -> None:
     """Plan, drive up to ``episodes`` paths with the episode runner and record them; print the times."""
-    from sim.cli.plan import run_plans
+    from planner.plan import plan_all, prepare
     from sim.experiments.compare import Comparison, summary_markdown
     from sim.physics.episode import EpisodeConfig, run_episode
 
-    results = run_plans(sc, algorithms, False)
+    results = plan_all(prepare(sc), algorithms)
     sim_s = 0.0
     comparisons = []
     t0 = time.perf_counter()

@@ -20,8 +20,8 @@ from planner.grid import cell_to_world
 from planner.objectives import PathMetrics
 from planner.plan import PlanResult
 from planner.scenarios import Scenario, paper_sim
-from sim.cli import view as cmd_view
 from sim.cli import main as cli_main
+from sim.cli import view as cmd_view
 from sim.physics.trace import EpisodeTrace
 from sim.recording.session import (
     RunRecording,

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
+from planner.plan import PlanResult
 from planner.scenarios import Scenario, load_scenario
 
 
@@ -35,3 +37,18 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
     """Build the scenario the shared arguments describe (raises ``InputError``)."""
     return load_scenario(args.scenario, seed=args.seed, sun_azimuth_deg=args.sun_azimuth,
                          sun_elevation_deg=args.sun_elevation, start=args.start, goal=args.goal)
+
+
+def exit_status(command: str, scenario: Scenario, results: list[PlanResult]) -> int:
+    """Report searches that stopped with an error (2) or found no path (1) on stderr; else 0."""
+    errors = [f"{r.algorithm}: {r.extra['error']}" for r in results if "error" in r.extra]
+    for line in errors:
+        print(f"rover {command}: error: {line}", file=sys.stderr)
+    if errors:
+        return 2
+    missing = [r.algorithm for r in results if not r.found]
+    if missing:
+        print(f"rover {command}: goal {scenario.goal} is unreachable from start {scenario.start} "
+              f"({', '.join(missing)})", file=sys.stderr)
+        return 1
+    return 0

@@ -24,7 +24,7 @@ from planner.objectives import path_objectives
 from planner.pareto import Judgement, judge_results
 from planner.plan import ALGORITHMS, PlanResult, SearchProblem, check_algorithms, plan_all, prepare
 from planner.scenarios import Scenario
-from sim.cli.common import add_scenario_arguments, scenario_from_args
+from sim.cli.common import add_scenario_arguments, exit_status, scenario_from_args
 
 HELP = "plan paths on a scenario (no simulation)"
 DEFAULT_ALGORITHMS = ("astar", "astar-norm", "astar-po")
@@ -74,27 +74,6 @@ def plan_document(scenario: Scenario, results: list[PlanResult],
         "goal": list(scenario.goal),
         "results": out,
     }
-
-
-def run_plans(scenario: Scenario, algorithms: list[str], corner_cutting: bool,
-              options: dict[str, dict[str, Any]] | None = None) -> list[PlanResult]:
-    """Run every algorithm on one prepared problem (tables are built once)."""
-    return plan_all(prepare(scenario, corner_cutting), algorithms, options)
-
-
-def exit_status(command: str, scenario: Scenario, results: list[PlanResult]) -> int:
-    """Report searches that stopped with an error (2) or found no path (1) on stderr; else 0."""
-    errors = [f"{r.algorithm}: {r.extra['error']}" for r in results if "error" in r.extra]
-    for line in errors:
-        print(f"rover {command}: error: {line}", file=sys.stderr)
-    if errors:
-        return 2
-    missing = [r.algorithm for r in results if not r.found]
-    if missing:
-        print(f"rover {command}: goal {scenario.goal} is unreachable from start {scenario.start} "
-              f"({', '.join(missing)})", file=sys.stderr)
-        return 1
-    return 0
 
 
 def _fmt(v: float | None, nd: int = 2) -> str:

@@ -1,11 +1,10 @@
 """``rover run``: plan with each algorithm, drive every path in MuJoCo, compare planned and simulated.
 
+The work is :func:`sim.experiments.pipeline.run_pipeline`; this module prints, and keeps the files.
 Writes the ``rover.run/1`` JSON document to ``<log dir>/<run stem>.json`` after every finished
 episode (an interrupted run keeps what was simulated) and, with ``--json``, to stdout at the end
-(the table then goes to stderr). Identical cell paths from different algorithms are simulated
-once (MuJoCo is deterministic), and with ``--jobs N`` (default: 2 where there are 2 cores)
-episodes run in N worker processes; results are taken in plan order, so the output does not
-depend on N. Exit status 0 when the run completes, whatever the episodes'
+(the table then goes to stderr). With ``--jobs N`` (default: 2 where there are 2 cores) episodes
+run in N worker processes; the output does not depend on N. Exit status 0 when the run completes, whatever the episodes'
 outcomes (a failed episode is a result); 1 when an algorithm found no path.
 """
 
@@ -14,16 +13,15 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import json
-import multiprocessing
 import os
 import shlex
-import signal
 import sys
 from pathlib import Path
 from typing import Any
 
 from planner.plan import ALGORITHMS, check_algorithms
-from sim.cli.common import add_scenario_arguments, scenario_from_args
+from sim.cli.common import add_scenario_arguments, exit_status, scenario_from_args
+from sim.experiments.pipeline import RunObserver
 
 HELP = "plan, simulate every path in MuJoCo and compare planned with simulated costs"
 
@@ -75,30 +73,77 @@ def print_table(comparisons: list[Any], title: str, stream: Any) -> None:
     Console(file=stream, width=None if stream.isatty() else 160).print(table)
 
 
+class _RunFiles(RunObserver):
+    """What ``rover run`` keeps while the pipeline runs: the JSON after every step, the recording."""
+
+    def __init__(self, scenario: Any, json_path: Path, rrd: Path | None, command: str | None,
+                 recording: Any, err: Any) -> None:
+        self.scenario, self.json_path, self.rrd, self.command = scenario, json_path, rrd, command
+        self.recording, self.err = recording, err
+        self.plans: list[dict[str, Any]] = []
+        self.comparisons: list[Any] = []
+        self._status: Any = None
+
+    def document(self, complete: bool) -> dict[str, Any]:
+        from sim.experiments.compare import run_document
+
+        return run_document(self.scenario, self.comparisons, plans=self.plans, complete=complete,
+                            command=self.command, extra={"log_json": str(self.json_path)},
+                            recording=None if self.rrd is None else str(self.rrd))
+
+    def write(self, complete: bool) -> dict[str, Any]:
+        from sim.experiments.runfiles import write_json_atomic
+
+        doc = self.document(complete)
+        write_json_atomic(self.json_path, doc)
+        return doc
+
+    def planned(self, problem: Any, results: list[Any]) -> None:
+        # every planned path (cells and predicted metrics) is in the JSON before any simulation,
+        # so an interrupted or failed run still has all the plans
+        self.plans.extend(r.to_dict() for r in results)
+        self.recording.log_plans(results)
+        self.write(False)
+
+    def simulating(self, algorithm: str, path_index: int, path: Any) -> None:
+        self._status = self.err.status(f"simulating {algorithm} path {path_index} ({path.length_m:.0f} m)...")
+        self._status.start()
+
+    def simulated(self, index: int, comparison: Any) -> None:
+        if self._status is not None:
+            self._status.stop()
+            self._status = None
+        self.comparisons.append(comparison)
+        self.recording.log_episode(index, comparison.trace)
+        self.write(False)
+
+    def stop_status(self) -> None:
+        if self._status is not None:
+            self._status.stop()
+            self._status = None
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``rover run``; see the module docstring."""
     import dataclasses
 
-    import numpy as np
     from rich.console import Console
 
-    from planner.errors import InputError
     from planner.rover import RoverParams
     from sim import LOGS_DIR
-    from sim.cli.plan import exit_status, run_plans
-    from sim.experiments.compare import Comparison, run_document, summary_markdown
-    from sim.experiments.runfiles import ensure_log_dir, run_stem, write_json_atomic
+    from sim.experiments.compare import summary_markdown
+    from sim.experiments.pipeline import RunConfig, run_pipeline
+    from sim.experiments.runfiles import ensure_log_dir, run_stem
     from sim.physics.calibrate import FITTED
     from sim.physics.episode import EpisodeConfig
     from sim.physics.scene import check_model_matches, load_rover_spec
     from sim.recording.session import RunRecording, check_rerun_enabled, recording_path
 
     algorithms = check_algorithms(args.algorithm or default_algorithms())
-    if args.max_paths is not None and args.max_paths < 1:
-        raise InputError(f"--max-paths must be at least 1, got {args.max_paths}")
     jobs = args.jobs if args.jobs is not None else min(2, os.cpu_count() or 1)
-    if jobs < 1:
-        raise InputError(f"--jobs must be at least 1, got {jobs}")
+    config = RunConfig(tuple(algorithms), corner_cutting=args.corner_cutting, judge=False,
+                       max_paths=args.max_paths, jobs=jobs, model_path=args.model,
+                       episode=EpisodeConfig(rock_margin_cells=None if args.all_rocks else 3))
     scenario = scenario_from_args(args)
     if args.default_calibration:  # scenarios load the fit at their gravity; this undoes it
         top = RoverParams.default()
@@ -110,7 +155,6 @@ def run(args: argparse.Namespace) -> int:
     stem = run_stem(args.scenario, scenario.seed)
     json_path = log_dir / f"{stem}.json"
     command = "rover run " + shlex.join(sys.argv[2:]) if sys.argv[1:2] == ["run"] else None
-    config = EpisodeConfig(rock_margin_cells=None if args.all_rocks else 3)
     err = Console(stderr=True)
     table_stream = sys.stderr if args.json else sys.stdout
 
@@ -120,125 +164,32 @@ def run(args: argparse.Namespace) -> int:
         check_rerun_enabled()  # RERUN=off would silently drop the recording: refuse it
     rrd = None if args.no_log else recording_path(log_dir, stem)
     recording = RunRecording(rrd, scenario=scenario, algorithms=algorithms)
-
-    comparisons: list[Comparison] = []
-    plans_json: list[dict[str, Any]] = []
-
-    def document(complete: bool) -> dict[str, Any]:
-        return run_document(scenario, comparisons, plans=plans_json, complete=complete,
-                            command=command, extra={"log_json": str(json_path)},
-                            recording=None if rrd is None else str(rrd))
-
+    files = _RunFiles(scenario, json_path, rrd, command, recording, err)
     status = "failed"
-    episodes: _Episodes | None = None
     try:
-        results = run_plans(scenario, algorithms, args.corner_cutting)
-        # every planned path (cells and predicted metrics) is in the JSON before any simulation,
-        # so an interrupted or failed run still has all the plans
-        plans_json.extend(r.to_dict() for r in results)
-        recording.log_plans(results)
-        write_json_atomic(json_path, document(False))
-        todo = []  # (algorithm, k, path metrics), in plan order
-        for r in results:
-            todo += [(r.algorithm, k, p) for k, p in
-                     enumerate(r.paths if args.max_paths is None else r.paths[: args.max_paths])]
-        episodes = _Episodes(jobs if len({p.cells for _, _, p in todo}) > 1 else 1)
-        for alg, k, p in todo:
-            episodes.submit(p.cells, (scenario, np.array(p.cells), alg, k, config, args.model))
-        cache: dict[tuple[tuple[int, int], ...], Any] = {}
-        for index, (alg, k, p) in enumerate(todo):
-            trace = cache.get(p.cells)
-            if trace is None:
-                with err.status(f"simulating {alg} path {k} ({p.length_m:.0f} m)..."):
-                    trace = episodes.result(p.cells)
-                cache[p.cells] = trace
-            else:
-                trace = _relabel(trace, alg, k)
-            comparisons.append(Comparison(alg, k, p, trace))
-            recording.log_episode(index, trace)
-            write_json_atomic(json_path, document(False))
-        episodes.close()
-        recording.log_summary(summary_markdown(scenario, comparisons))
-        doc = document(True)
-        write_json_atomic(json_path, doc)
+        outcome = run_pipeline(scenario, config, files)
+        recording.log_summary(summary_markdown(scenario, files.comparisons))
+        doc = files.write(True)
         status = "complete"
     except KeyboardInterrupt:
-        write_json_atomic(json_path, document(False))
+        files.stop_status()
+        files.write(False)
         status = "interrupted"
         kept = f"{json_path}" + ("" if rrd is None else f" and {rrd}")
-        print(f"rover run: interrupted after {len(comparisons)} episode(s); kept {kept}", file=sys.stderr)
+        print(f"rover run: interrupted after {len(files.comparisons)} episode(s); kept {kept}", file=sys.stderr)
         raise
     finally:
-        if episodes is not None:
-            episodes.close(terminate=True)
+        files.stop_status()
         recording.close(status=status)
 
     rows, cols = scenario.costmap.shape
     title = (f"{scenario.name} (seed {scenario.seed}): {rows}x{cols} cells, "
              f"g = {scenario.gravity_mps2:g} m/s^2, planned vs simulated")
-    print_table(comparisons, title, table_stream)
+    print_table(list(outcome.comparisons), title, table_stream)
     print(f"run log: {json_path}", file=sys.stderr)
     if rrd is not None:
         print(f"recording: {rrd}\nopen it with: rerun {shlex.quote(str(rrd))}", file=sys.stderr)
     if args.json:
         json.dump(doc, sys.stdout, allow_nan=False)
         sys.stdout.write("\n")
-    return exit_status("run", scenario, results)
-
-
-def _relabel(trace: Any, algorithm: str, path_index: int) -> Any:
-    """The same episode under another algorithm's label."""
-    import dataclasses
-
-    return dataclasses.replace(trace, algorithm=algorithm, path_index=path_index)
-
-
-def _ignore_sigint() -> None:
-    """Worker initializer: Ctrl-C is the parent's to handle (it terminates the workers)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def _episode_job(job: tuple[Any, ...]) -> Any:
-    """Run one episode in a worker process."""
-    from sim.physics.episode import run_episode
-
-    scenario, cells, algorithm, k, config, model = job
-    return run_episode(scenario, cells, algorithm, k, config, model_path=model)
-
-
-class _Episodes:
-    """Episodes keyed by their cell path: computed on demand (``jobs == 1``) or in worker processes."""
-
-    def __init__(self, jobs: int) -> None:
-        self._jobs: dict[Any, tuple[Any, ...]] = {}
-        self._async: dict[Any, Any] = {}
-        self._pool = (multiprocessing.get_context("spawn").Pool(jobs, initializer=_ignore_sigint)
-                      if jobs > 1 else None)
-
-    def submit(self, key: Any, job: tuple[Any, ...]) -> None:
-        """Queue the episode ``job`` under ``key`` (a repeated key is simulated once)."""
-        if key in self._jobs:
-            return
-        self._jobs[key] = job
-        if self._pool is not None:
-            self._async[key] = self._pool.apply_async(_episode_job, (job,))
-
-    def result(self, key: Any) -> Any:
-        """The episode's trace (waits for its worker, or runs it here)."""
-        if self._pool is not None:
-            return self._async[key].get()
-        from sim.physics import episode  # looked up at call time (tests replace run_episode)
-
-        scenario, cells, algorithm, k, config, model = self._jobs[key]
-        return episode.run_episode(scenario, cells, algorithm, k, config, model_path=model)
-
-    def close(self, terminate: bool = False) -> None:
-        """Stop the workers (``terminate``: without waiting for running episodes)."""
-        if self._pool is None:
-            return
-        if terminate:
-            self._pool.terminate()
-        else:
-            self._pool.close()
-        self._pool.join()
-        self._pool = None
+    return exit_status("run", scenario, list(outcome.results))

@@ -1,0 +1,196 @@
+"""Where a sweep's items run: this process, local worker processes, or Ray; and the resumable loop."""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import os
+import re
+import time
+from collections.abc import Callable, Iterator
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from pathlib import Path
+from typing import Any
+
+from planner.errors import InputError
+from sim.experiments.sweep.spec import (
+    BACKENDS,
+    RAY_MISSING,
+    Item,
+    SweepConfig,
+    SweepSpec,
+    natural_key,
+    pareto_available,
+)
+from sim.experiments.sweep.store import Row, SweepOutcome, load_results, results_path, run_item
+from sim.experiments.workers import ignore_sigint
+
+# ------------------------------------------------------------------------------------- backends
+
+
+def _schedule_key(item: Item) -> tuple[Any, ...]:
+    """Order of computation: big grids first (keeps the workers busy to the end), then ``paper-sim``
+    layout by layout (``paper-sim:0, 10, ..., 70, 1, 11, ...``) so that a partial run covers every
+    terrain; the rows are sorted by id afterwards whatever this order."""
+    m = re.fullmatch(r"paper-sim:(\d+)", item.scenario)
+    k = int(m.group(1)) if m else 0
+    return (item.scenario != "mars", k % 10, k // 10, natural_key(item.id))
+
+
+def _work(item: Item, config: SweepConfig) -> dict[str, Any]:
+    return run_item(item, config)
+
+
+def _run_local(items: list[Item], config: SweepConfig, workers: int) -> Iterator[dict[str, Any]]:
+    if workers == 1:
+        for it in items:
+            yield run_item(it, config)
+        return
+    ex = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                             initializer=ignore_sigint)
+    pending = {ex.submit(_work, it, config) for it in items}
+    try:
+        while pending:
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in sorted(done, key=lambda f: natural_key(f.result()["id"])):
+                yield fut.result()
+    except BaseException:
+        for fut in pending:
+            fut.cancel()
+        for proc in list(getattr(ex, "_processes", {}).values()):  # stop items still running
+            proc.terminate()
+        ex.shutdown(wait=False, cancel_futures=True)
+        raise
+    ex.shutdown(wait=True)
+
+
+def _require_ray() -> Any:
+    """The ``ray`` module, or the one-line ``InputError`` :data:`RAY_MISSING`."""
+    try:
+        import ray
+    except ImportError:
+        raise InputError(RAY_MISSING) from None
+    return ray
+
+
+def _run_ray(items: list[Item], config: SweepConfig, workers: int, address: str | None) -> Iterator[dict[str, Any]]:
+    ray = _require_ray()
+    started = False
+    if not ray.is_initialized():
+        try:
+            if address:
+                ray.init(address=address, log_to_driver=False)
+            else:
+                ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+        except ConnectionError as exc:
+            raise InputError(f"cannot connect to the Ray cluster at {address}: {exc}") from None
+        started = True
+    remote = ray.remote(num_cpus=1)(_work)
+    pending = [remote.remote(it, config) for it in items]
+    try:
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1)
+            for ref in done:
+                yield ray.get(ref)
+    except BaseException:
+        for ref in pending:
+            ray.cancel(ref, force=True)
+        raise
+    finally:
+        if started:
+            ray.shutdown()
+
+
+def run_sweep(
+    spec: SweepSpec,
+    out_dir: Path | str,
+    workers: int = 1,
+    backend: str = "local",
+    address: str | None = None,
+    progress: Callable[[int, int, str | None], None] | None = None,
+    time_limit_s: float | None = None,
+) -> SweepOutcome:
+    """Run the items of ``spec`` not yet in the results file; see the module docstring.
+
+    Parameters
+    ----------
+    spec
+        The sweep.
+    out_dir
+        Folder of the results file (created; ``InputError`` when it cannot be written).
+    workers
+        Local processes, or Ray CPUs of a local Ray instance (``1`` with ``local``: this process).
+    backend
+        ``local`` or ``ray``.
+    address
+        Ray cluster address (``ray`` backend; default: start a local instance).
+    progress
+        Called as ``progress(done, total, item_id)`` once before the first item (``item_id`` is
+        ``None``) and after every finished one; an exception it raises (e.g. ``KeyboardInterrupt``)
+        stops the sweep with the finished items kept.
+    time_limit_s
+        Stop after the first item that finishes past this many seconds (items still running are
+        abandoned); the outcome then holds the finished items only and says so in ``notes``.
+
+    Returns
+    -------
+    SweepOutcome
+    """
+    from sim.experiments.runfiles import ensure_log_dir
+
+    if backend not in BACKENDS:
+        raise InputError(f"unknown backend {backend!r} (choose from {', '.join(BACKENDS)})")
+    if int(workers) < 1:
+        raise InputError(f"workers must be at least 1, got {workers}")
+    if address and backend != "ray":
+        raise InputError("--address needs --backend ray")
+    if backend == "ray":
+        _require_ray()
+    out = ensure_log_dir(Path(out_dir))
+    path = results_path(out, spec.config)
+    fp = spec.config.fingerprint()
+    wanted = {it.id for it in spec.items}
+    done = {k: v for k, v in load_results(path, spec.config).items() if k in wanted}
+    reused = len(done)
+    todo = sorted((it for it in spec.items if it.id not in done), key=_schedule_key)
+    total = len(spec.items)
+    notes = [] if "pareto" not in spec.config.algorithms or pareto_available() else \
+        ["pareto skipped: planner.mosearch is not installed"]
+    if progress:
+        progress(len(done), total, None)
+    t_start = time.monotonic()
+    computed = 0
+    if todo:
+        runner = (_run_local(todo, spec.config, int(workers)) if backend == "local"
+                  else _run_ray(todo, spec.config, int(workers), address))
+        try:
+            with path.open("a+") as fh:
+                fh.seek(0, os.SEEK_END)
+                if fh.tell() > 0:
+                    fh.seek(fh.tell() - 1)
+                    if fh.read(1) != "\n":  # a killed run left half a line
+                        fh.write("\n")
+                for rec in runner:
+                    fh.write(json.dumps({"fingerprint": fp, **rec}, allow_nan=False) + "\n")
+                    fh.flush()
+                    os.fsync(fh.fileno())
+                    done[rec["id"]] = rec
+                    computed += 1
+                    if progress:
+                        progress(len(done), total, rec["id"])
+                    if time_limit_s is not None and time.monotonic() - t_start > time_limit_s:
+                        break
+        except OSError as exc:
+            raise InputError(f"results file {path} cannot be written: {exc.strerror}") from None
+        finally:
+            close = getattr(runner, "close", None)
+            if close:
+                close()
+    if len(done) < total:
+        notes.append(f"partial: stopped at the time limit with {len(done)} of {total} items "
+                     f"(missing: {', '.join(sorted(wanted - set(done), key=natural_key))})")
+    records = tuple(sorted((done[i] for i in wanted if i in done), key=lambda r: natural_key(r["id"])))
+    order = {a: k for k, a in enumerate(spec.config.algorithms)}
+    rows = tuple(Row.from_dict(r) for rec in records
+                 for r in sorted(rec["rows"], key=lambda r: order.get(r["algorithm"], len(order))))
+    return SweepOutcome(rows, records, computed, reused, path, tuple(notes))
