@@ -3,7 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import os
+import signal
 import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from typing import Any
 
 from planner.plan import PlanResult
 from planner.scenarios import Scenario, load_scenario
@@ -52,3 +57,80 @@ def exit_status(command: str, scenario: Scenario, results: list[PlanResult]) -> 
               f"({', '.join(missing)})", file=sys.stderr)
         return 1
     return 0
+
+
+def add_parallel_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--workers --backend --address`` (shared with ``rover reproduce``)."""
+    parser.add_argument("--workers", "-w", type=int, default=None, metavar="W",
+                        help="parallel workers (default: the CPU count; 1 runs in this process)")
+    parser.add_argument("--backend", choices=("local", "ray"), default="local",
+                        help="local processes (default) or Ray (extra 'cluster')")
+    parser.add_argument("--address", default=None, metavar="ADDR",
+                        help="Ray cluster address (with --backend ray; default: a local Ray instance)")
+    parser.add_argument("--time-limit", type=float, default=None, metavar="S",
+                        help="stop after S seconds, keeping the finished items (a rerun goes on)")
+
+
+def default_workers(workers: int | None) -> int:
+    """``--workers`` or the CPU count."""
+
+    if workers is None:
+        return max(1, os.cpu_count() or 1)
+    return workers
+
+
+@contextmanager
+def sigterm_as_interrupt() -> Iterator[None]:
+    """Treat SIGTERM like Ctrl-C while a sweep runs, so that its worker processes are stopped too
+    (finished items are on disk either way)."""
+
+    def handler(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+@contextmanager
+def progress_bar(description: str, enabled: bool = True) -> Iterator[Callable[[int, int, str | None], None]]:
+    """A rich progress bar on stderr (items done, rate, time left): a ``run_sweep`` progress callback."""
+    from rich.console import Console
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        ProgressColumn,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+    from rich.text import Text
+
+    class RateColumn(ProgressColumn):
+        """Items per second (or seconds per item when slower than one a second)."""
+
+        def render(self, task: Any) -> Text:
+            speed = task.finished_speed or task.speed
+            if not speed:
+                return Text("-- item/s")
+            return Text(f"{speed:.2f} item/s" if speed >= 1 else f"{1 / speed:.1f} s/item")
+
+    console = Console(file=sys.stderr)
+    bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), RateColumn(),
+                   TimeElapsedColumn(), TextColumn("left"), TimeRemainingColumn(), console=console,
+                   disable=not enabled, transient=False)
+    task = bar.add_task(description, total=None)
+    state = {"start": None}
+
+    def update(done: int, total: int, item_id: str | None) -> None:
+        if state["start"] is None:  # items already in the results file do not count for the rate
+            state["start"] = done
+            bar.update(task, total=total - done, completed=0)
+        else:
+            bar.update(task, completed=done - state["start"])
+
+    with bar:
+        yield update

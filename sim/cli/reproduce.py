@@ -15,7 +15,7 @@ import shlex
 import sys
 from pathlib import Path
 
-from sim.cli.sweep import add_parallel_arguments, default_workers, progress_bar, sigterm_as_interrupt
+from sim.cli.common import add_parallel_arguments, default_workers, progress_bar, sigterm_as_interrupt
 
 HELP = "reproduce the paper's Table 1 with physics columns (paper-sim 0..79 and mars at 70/250 deg)"
 

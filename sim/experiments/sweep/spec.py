@@ -98,6 +98,13 @@ class Item:
         sun = "default" if self.sun_azimuth_deg is None else f"{self.sun_azimuth_deg:g}"
         return f"{self.scenario}|seed={self.seed}|sun={sun}"
 
+    @classmethod
+    def from_id(cls, item_id: str) -> Item:
+        """The item whose :attr:`id` is ``item_id`` (the inverse of :attr:`id`)."""
+        scenario, seed, sun = item_id.rsplit("|", 2)
+        azimuth = sun.removeprefix("sun=")
+        return cls(scenario, int(seed.removeprefix("seed=")), None if azimuth == "default" else float(azimuth))
+
     def load(self) -> Any:
         """The :class:`planner.scenarios.Scenario` of this item."""
         from planner.scenarios import load_scenario
