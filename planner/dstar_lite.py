@@ -25,6 +25,15 @@ unreachable.
 Heuristic. The octile distance from the current start (admissible and consistent for these step
 costs, and it obeys the triangle inequality that the ``k_m`` argument needs).
 
+Exact costs. ``g``, ``rhs``, keys and ``k_m`` are int64 fixed-point lengths in cells: a straight
+move costs ``UNIT = 2**30``, a diagonal ``DIAG = round(sqrt(2) * UNIT)``. In floating point two
+sums of the same steps added in different orders (``rhs`` of the start, built from the goal, and
+``g + h`` of a cell on the way) can differ by one ulp, and a key test that the paper needs to be a
+tie then stops the search early with a broken path. Integer sums are exact, and the rounding of
+``DIAG`` cannot reorder two paths unless their numbers of diagonal moves differ by more than
+about 29 000 (a grid far larger than any that fits in memory), so the paths found are shortest in
+the true metric. Lengths are reported in metres from the moves of the path.
+
 Priority queue. A binary heap with lazy deletion kept in four parallel arrays (``k1``, ``k2``,
 cell, stamp). Each cell stores its current key, whether it is in the queue, and a stamp that is
 bumped every time it is pushed; a heap entry is live only while its cell is in the queue and the
@@ -47,10 +56,13 @@ import numpy as np
 from numba import njit
 
 from planner.errors import InputError
-from planner.grid import NEIGHBOUR_OFFSETS, check_cell, step_lengths_m
+from planner.grid import NEIGHBOUR_OFFSETS, STEP_FACTORS, check_cell
 
-SQRT2_M1 = math.sqrt(2.0) - 1.0
-INF = np.inf
+#: Fixed-point costs: a straight move costs UNIT, a diagonal DIAG = round(sqrt(2) * UNIT).
+UNIT = 1 << 30
+DIAG = round(math.sqrt(2.0) * UNIT)
+#: "Unreachable" in the integer cost arrays (far above any path cost, far below int64 overflow).
+INF = 1 << 62
 
 
 @dataclass(frozen=True)
@@ -81,19 +93,19 @@ class DStarResult:
 
 
 @njit(cache=True, inline="always")
-def _h(a: int, b: int, width: int, cell: float) -> float:
-    """Octile distance in metres between flat cells ``a`` and ``b``."""
+def _h(a: int, b: int, width: int) -> int:
+    """Octile distance between flat cells ``a`` and ``b`` in fixed-point units."""
     ar = a // width
     br = b // width
     dr = abs(ar - br)
     dc = abs((a - ar * width) - (b - br * width))
     if dr > dc:
-        return cell * (dr + SQRT2_M1 * dc)
-    return cell * (dc + SQRT2_M1 * dr)
+        return (dr - dc) * UNIT + dc * DIAG
+    return (dc - dr) * UNIT + dr * DIAG
 
 
 @njit(cache=True, inline="always")
-def _less(a1: float, a2: float, av: int, b1: float, b2: float, bv: int) -> bool:
+def _less(a1: int, a2: int, av: int, b1: int, b2: int, bv: int) -> bool:
     """Key order: smaller k1, then smaller k2, then smaller flat index."""
     if a1 != b1:
         return a1 < b1
@@ -167,7 +179,7 @@ def _compact(
 
 @njit(cache=True)
 def _push(
-    v: int, k1: float, k2: float, size: int, hk1: np.ndarray, hk2: np.ndarray, hv: np.ndarray,
+    v: int, k1: int, k2: int, size: int, hk1: np.ndarray, hk2: np.ndarray, hv: np.ndarray,
     hs: np.ndarray, inq: np.ndarray, stamp: np.ndarray, key1: np.ndarray, key2: np.ndarray,
 ) -> int:
     """Insert ``v`` with key ``(k1, k2)`` (any older entry of ``v`` dies); returns the new size."""
@@ -206,14 +218,14 @@ def _clean_top(
 
 @njit(cache=True)
 def _update_vertex(
-    u: int, size: int, g: np.ndarray, rhs: np.ndarray, start: int, km: float, width: int, cell: float,
+    u: int, size: int, g: np.ndarray, rhs: np.ndarray, start: int, km: int, width: int,
     hk1: np.ndarray, hk2: np.ndarray, hv: np.ndarray, hs: np.ndarray, inq: np.ndarray, stamp: np.ndarray,
     key1: np.ndarray, key2: np.ndarray,
 ) -> int:
     """The paper's UpdateVertex: queue ``u`` with its key iff it is locally inconsistent."""
     if g[u] != rhs[u]:
         m = min(g[u], rhs[u])
-        k1 = m + _h(start, u, width, cell) + km
+        k1 = m + _h(start, u, width) + km
         if inq[u] and key1[u] == k1 and key2[u] == m:
             return size
         return _push(u, k1, m, size, hk1, hk2, hv, hs, inq, stamp, key1, key2)
@@ -225,7 +237,7 @@ def _update_vertex(
 def _best_rhs(
     u: int, g: np.ndarray, passable: np.ndarray, height: int, width: int, offsets: np.ndarray,
     step: np.ndarray, corner_cutting: bool,
-) -> float:
+) -> int:
     """``min over moves u -> s' of c(u, s') + g(s')``."""
     best = INF
     for k in range(8):
@@ -240,8 +252,8 @@ def _best_rhs(
 @njit(cache=True)
 def compute_kernel(
     passable: np.ndarray, height: int, width: int, offsets: np.ndarray, step: np.ndarray,
-    corner_cutting: bool, cell: float, start: int, goal: int, km: float, size: int,
-    g: np.ndarray, rhs: np.ndarray, key1: np.ndarray, key2: np.ndarray, inq: np.ndarray, stamp: np.ndarray,
+    corner_cutting: bool, start: int, goal: int, km: int, size: int, g: np.ndarray, rhs: np.ndarray,
+    key1: np.ndarray, key2: np.ndarray, inq: np.ndarray, stamp: np.ndarray,
     hk1: np.ndarray, hk2: np.ndarray, hv: np.ndarray, hs: np.ndarray,
 ) -> tuple[int, int]:
     """The paper's ComputeShortestPath (optimised version); returns (heap size, expansions)."""
@@ -255,7 +267,7 @@ def compute_kernel(
         if not (_less(t1, t2, 0, ms + km, ms, 0) or rhs[start] > g[start]):  # strict on (k1, k2)
             break
         m = min(g[u], rhs[u])
-        n1 = m + _h(start, u, width, cell) + km
+        n1 = m + _h(start, u, width) + km
         if _less(t1, t2, 0, n1, m, 0):  # key went up since it was queued (k_m or start moved)
             size = _push(u, n1, m, size, hk1, hk2, hv, hs, inq, stamp, key1, key2)
             continue
@@ -270,7 +282,7 @@ def compute_kernel(
                     c = step[k] + gu
                     if c < rhs[s]:
                         rhs[s] = c
-                        size = _update_vertex(s, size, g, rhs, start, km, width, cell,
+                        size = _update_vertex(s, size, g, rhs, start, km, width,
                                               hk1, hk2, hv, hs, inq, stamp, key1, key2)
         else:  # underconsistent: raise u and repair whoever depended on it
             g_old = g[u]
@@ -279,10 +291,10 @@ def compute_kernel(
                 s = _neighbour(u, k, passable, height, width, offsets, corner_cutting)
                 if s >= 0 and s != goal and rhs[s] == step[k] + g_old:
                     rhs[s] = _best_rhs(s, g, passable, height, width, offsets, step, corner_cutting)
-                    size = _update_vertex(s, size, g, rhs, start, km, width, cell,
+                    size = _update_vertex(s, size, g, rhs, start, km, width,
                                           hk1, hk2, hv, hs, inq, stamp, key1, key2)
             # rhs(u) does not depend on g(u) (no self-moves): only its queue state changes.
-            size = _update_vertex(u, size, g, rhs, start, km, width, cell,
+            size = _update_vertex(u, size, g, rhs, start, km, width,
                                   hk1, hk2, hv, hs, inq, stamp, key1, key2)
     return size, expansions
 
@@ -290,8 +302,8 @@ def compute_kernel(
 @njit(cache=True)
 def update_cells_kernel(
     flat_cells: np.ndarray, values: np.ndarray, passable: np.ndarray, height: int, width: int,
-    offsets: np.ndarray, step: np.ndarray, corner_cutting: bool, cell: float, start: int, goal: int,
-    km: float, size: int, mark: np.ndarray, g: np.ndarray, rhs: np.ndarray, key1: np.ndarray,
+    offsets: np.ndarray, step: np.ndarray, corner_cutting: bool, start: int, goal: int, km: int, size: int,
+    mark: np.ndarray, g: np.ndarray, rhs: np.ndarray, key1: np.ndarray,
     key2: np.ndarray, inq: np.ndarray, stamp: np.ndarray, hk1: np.ndarray, hk2: np.ndarray,
     hv: np.ndarray, hs: np.ndarray,
 ) -> tuple[int, int]:
@@ -320,7 +332,7 @@ def update_cells_kernel(
         mark[u] = False
         if u != goal:
             rhs[u] = _best_rhs(u, g, passable, height, width, offsets, step, corner_cutting)
-            size = _update_vertex(u, size, g, rhs, start, km, width, cell,
+            size = _update_vertex(u, size, g, rhs, start, km, width,
                                   hk1, hk2, hv, hs, inq, stamp, key1, key2)
     return size, changed
 
@@ -329,16 +341,16 @@ def update_cells_kernel(
 def extract_path(
     passable: np.ndarray, height: int, width: int, offsets: np.ndarray, step: np.ndarray,
     corner_cutting: bool, start: int, goal: int, g: np.ndarray, rhs: np.ndarray,
-) -> tuple[np.ndarray, float]:
+) -> tuple[np.ndarray, int]:
     """Follow ``argmin c(s, s') + g(s')`` from the start (first in neighbour order on ties);
-    returns (flat path, length), an empty path and ``inf`` when the goal is unreachable."""
+    returns (flat path, diagonal moves), an empty path when the goal is unreachable."""
     n = passable.shape[0]
     empty = np.empty(0, np.int64)
     if not passable[start] or not passable[goal] or (start != goal and rhs[start] == INF):
-        return empty, INF
+        return empty, 0
     path = np.empty(n, np.int64)
     path[0] = start
-    length = 0.0
+    diagonals = 0
     cur = start
     size = 1
     while cur != goal:
@@ -354,12 +366,13 @@ def extract_path(
                     nxt = v
                     kbest = k
         if nxt < 0 or size == n:  # cannot happen after compute_kernel; guard against a loop
-            return empty, INF
-        length += step[kbest]
+            return empty, 0
+        if step[kbest] != UNIT:
+            diagonals += 1
         path[size] = nxt
         size += 1
         cur = nxt
-    return path[:size].copy(), length
+    return path[:size].copy(), diagonals
 
 
 # --------------------------------------------------------------------------------------------
@@ -415,23 +428,23 @@ class DStarLite:
         self._goal = gr * w + gc
         self._start = sr * w + sc
         self._last = self._start
-        self._km = 0.0
+        self._km = 0  # fixed-point units
         self._passable = mask.astype(np.bool_).ravel().copy()
-        self._step = step_lengths_m(self._cell)
-        self._g = np.full(n, np.inf)
-        self._rhs = np.full(n, np.inf)
-        self._key1 = np.full(n, np.inf)
-        self._key2 = np.full(n, np.inf)
+        self._step = np.where(STEP_FACTORS == 1.0, UNIT, DIAG).astype(np.int64)
+        self._g = np.full(n, INF, np.int64)
+        self._rhs = np.full(n, INF, np.int64)
+        self._key1 = np.full(n, INF, np.int64)
+        self._key2 = np.full(n, INF, np.int64)
         self._inq = np.zeros(n, np.bool_)
         self._stamp = np.zeros(n, np.int64)
         self._mark = np.zeros(n, np.bool_)
         cap = 2 * n + 16
-        self._hk1 = np.empty(cap)
-        self._hk2 = np.empty(cap)
+        self._hk1 = np.empty(cap, np.int64)
+        self._hk2 = np.empty(cap, np.int64)
         self._hv = np.empty(cap, np.int64)
         self._hs = np.empty(cap, np.int64)
-        self._rhs[self._goal] = 0.0
-        self._size = int(_update_vertex(self._goal, 0, self._g, self._rhs, self._start, 0.0, w, self._cell,
+        self._rhs[self._goal] = 0
+        self._size = int(_update_vertex(self._goal, 0, self._g, self._rhs, self._start, 0, w,
                                         *self._heap(), self._inq, self._stamp, self._key1, self._key2))
         self.expansions = 0
 
@@ -455,7 +468,7 @@ class DStarLite:
     @property
     def km(self) -> float:
         """Key modifier ``k_m`` (metres): the heuristic distance the start has moved, summed."""
-        return self._km
+        return self._km / UNIT * self._cell
 
     @property
     def passable(self) -> np.ndarray:
@@ -515,7 +528,7 @@ class DStarLite:
         self._sync_start()
         flat = arr[:, 0].astype(np.int64) * cols + arr[:, 1].astype(np.int64)
         size, changed = update_cells_kernel(
-            flat, values, self._passable, rows, cols, NEIGHBOUR_OFFSETS, self._step, self._corner, self._cell,
+            flat, values, self._passable, rows, cols, NEIGHBOUR_OFFSETS, self._step, self._corner,
             self._start, self._goal, self._km, self._size, self._mark, self._g, self._rhs, self._key1,
             self._key2, self._inq, self._stamp, *self._heap())
         self._size = int(size)
@@ -533,15 +546,18 @@ class DStarLite:
         self._sync_start()
         rows, cols = self._shape
         size, exp = compute_kernel(
-            self._passable, rows, cols, NEIGHBOUR_OFFSETS, self._step, self._corner, self._cell,
+            self._passable, rows, cols, NEIGHBOUR_OFFSETS, self._step, self._corner,
             self._start, self._goal, self._km, self._size, self._g, self._rhs, self._key1, self._key2,
             self._inq, self._stamp, *self._heap())
         self._size = int(size)
         self.expansions += int(exp)
-        path, length = extract_path(self._passable, rows, cols, NEIGHBOUR_OFFSETS, self._step, self._corner,
+        path, diagonals = extract_path(self._passable, rows, cols, NEIGHBOUR_OFFSETS, self._step, self._corner,
                                     self._start, self._goal, self._g, self._rhs)
         cells = np.stack([path // cols, path % cols], axis=1).astype(np.int64)
-        return DStarResult(cells, float(length), int(exp), bool(len(path)))
+        found = bool(len(path))
+        straight = len(path) - 1 - int(diagonals)
+        length = (straight + math.sqrt(2.0) * int(diagonals)) * self._cell if found else math.inf
+        return DStarResult(cells, length, int(exp), found)
 
     # -- internals ------------------------------------------------------------------------------
 
@@ -551,5 +567,5 @@ class DStarLite:
     def _sync_start(self) -> None:
         """``k_m += h(s_last, s_start); s_last = s_start`` (paper, Fig. 4, lines 29-30)."""
         if self._start != self._last:
-            self._km += float(_h(self._last, self._start, self._shape[1], self._cell))
+            self._km += int(_h(self._last, self._start, self._shape[1]))
             self._last = self._start
