@@ -31,7 +31,8 @@ from planner.objectives import PathMetrics
 from planner.plan import PlanResult
 from planner.scenarios import Scenario, load_scenario
 from sim.physics.trace import EpisodeTrace
-from sim.recording.session import RunRecording, verify_rrd
+from sim.recording.rrdfile import verify_rrd
+from sim.recording.session import RunRecording
 
 GOAL = 0.05
 

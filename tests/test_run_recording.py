@@ -11,7 +11,7 @@ from helpers import interrupt_episode_on_call
 from test_recording import column_values, read_chunks, temporal_rows
 
 from sim import cli
-from sim.recording.session import verify_rrd
+from sim.recording.rrdfile import verify_rrd
 
 
 @pytest.fixture(autouse=True)

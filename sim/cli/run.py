@@ -137,7 +137,8 @@ def run(args: argparse.Namespace) -> int:
     from sim.physics.calibrate import FITTED
     from sim.physics.episode import EpisodeConfig
     from sim.physics.scene import check_model_matches, load_rover_spec
-    from sim.recording.session import RunRecording, check_rerun_enabled, recording_path
+    from sim.recording.rrdfile import recording_path
+    from sim.recording.session import RunRecording, check_rerun_enabled
 
     algorithms = check_algorithms(args.algorithm or default_algorithms())
     jobs = args.jobs if args.jobs is not None else min(2, os.cpu_count() or 1)

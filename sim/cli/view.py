@@ -80,7 +80,7 @@ def headless_reason(environ: dict[str, str] | None = None, platform: str | None 
 
 def viewer_command(path: Path, web: bool = False, bind: str = "127.0.0.1", port: int = 9090) -> list[str]:
     """The ``rerun`` command line that shows ``path`` (native window, or web viewer with ``web``)."""
-    from sim.recording.session import rerun_cli_command
+    from sim.recording.rrdfile import rerun_cli_command
 
     cmd = [*rerun_cli_command()]
     if web:

@@ -1,0 +1,142 @@
+"""An episode in a recording: the rover's pose and shapes, its trajectory, its time series, its outcome."""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from sim.recording.world import algorithm_colour, lighter
+
+if TYPE_CHECKING:
+    import rerun as rr
+
+    from planner.rover import RoverParams
+    from planner.scenarios import Scenario
+    from sim.physics.trace import EpisodeTrace
+
+log = logging.getLogger(__name__)
+
+#: The timeline of every time series (a duration, seconds since the episode start).
+TIMELINE = "sim_time"
+
+#: ``(quantity, series key in EpisodeTrace.series, sub-entity or "" , label)``.
+_SERIES: tuple[tuple[str, str, str, str], ...] = (
+    ("power", "wheel_power_w", "", "wheel power (W)"),
+    ("energy", "energy_j", "simulated", "energy, simulated (J)"),
+    ("energy", "electrical_energy_j", "electrical", "energy, electrical (J)"),
+    ("energy", "planned_energy_j", "planned", "energy, planned (J)"),
+    ("incidence", "incidence", "simulated", "incidence, simulated"),
+    ("incidence", "planned_incidence", "planned", "incidence, planned"),
+    ("speed", "speed_mps", "", "speed (m/s)"),
+    ("cross_track", "cross_track_m", "", "cross-track error (m)"),
+)
+
+#: Most points kept in a driven-trajectory line (longer episodes are subsampled for the line only).
+_TRAJECTORY_MAX_POINTS = 5000
+
+
+def episode_name(trace: EpisodeTrace) -> str:
+    """Entity name of an episode: ``<algorithm>-<k>`` with ``k`` the path index."""
+    return f"{trace.algorithm}-{trace.path_index}"
+
+
+def log_episode(rec: rr.RecordingStream, scenario: Scenario, algorithms: Sequence[str], name: str,
+                trace: EpisodeTrace) -> None:
+    """Log one simulated episode: the rover's pose, its trajectory and its time series.
+
+    Parameters
+    ----------
+    index
+        Position of the episode in the run (0-based); it names an episode whose
+        ``<algorithm>-<k>`` name was already used (``<algorithm>-<k>.<index>``).
+    trace
+        The episode; every series present must have one row per step (``time_s``). A series
+        of another length is skipped with a warning rather than failing the run.
+    """
+    import rerun as rr
+
+    rgb = algorithm_colour(trace.algorithm, algorithms)
+    rover_path = f"world/rover/{name}"
+    _log_rover_shapes(rec, scenario, rover_path, rgb)
+
+    series = trace.series
+    steps = trace.steps
+    if steps == 0:
+        log.warning("episode %s has no recorded steps: only its outcome is logged", name)
+    times = np.asarray(series.get("time_s", np.zeros(0)), dtype=np.float64)
+    index_col = [rr.TimeColumn(TIMELINE, duration=times)]
+
+    def rows(key: str, width: int | None = None) -> np.ndarray | None:
+        value = series.get(key)
+        if value is None or steps == 0:
+            return None
+        arr = np.asarray(value, dtype=np.float64)
+        shape_ok = arr.shape == (steps,) if width is None else arr.shape == (steps, width)
+        if not shape_ok:
+            log.warning("episode %s: series %s has shape %s, expected %d rows: not logged",
+                        name, key, arr.shape, steps)
+            return None
+        return arr
+
+    position = rows("position_m", 3)
+    quat = rows("quat_xyzw", 4)
+    if position is not None:
+        columns: dict[str, Any] = {"translation": position}
+        if quat is not None:
+            columns["quaternion"] = quat
+        rec.send_columns(rover_path, indexes=index_col, columns=rr.Transform3D.columns(**columns))
+        stride = max(1, math.ceil(len(position) / _TRAJECTORY_MAX_POINTS))
+        line = position[::stride]
+        if (len(position) - 1) % stride:
+            line = np.vstack([line, position[-1:]])
+        rec.log(f"world/trajectory/{name}", rr.LineStrips3D(
+            [line], radii=0.02 * scenario.costmap.cell_size_m, colors=[lighter(rgb, 0.3)],
+            labels=[f"{name}: {trace.outcome}"], show_labels=False), static=True)
+
+    for quantity, key, sub, label in _SERIES:
+        values = rows(key)
+        if values is None:
+            continue
+        entity = f"plots/{quantity}/{name}" + (f"/{sub}" if sub else "")
+        planned = sub == "planned"
+        colour = lighter(rgb, 0.55) if planned else (lighter(rgb, 0.25) if sub == "electrical" else rgb)
+        rec.log(entity, rr.SeriesLines(colors=[colour], widths=[1.5 if planned else 2.0],
+                                       names=[f"{name} {label}"]), static=True)
+        rec.send_columns(entity, indexes=index_col, columns=rr.Scalars.columns(scalars=values))
+
+    end_s = float(times[-1]) if steps else 0.0
+    rec.set_time(TIMELINE, duration=end_s)
+    level = rr.TextLogLevel.INFO if trace.outcome == "reached" else rr.TextLogLevel.WARN
+    text = f"{name}: {trace.outcome}" + (f" ({trace.reason})" if trace.reason else "")
+    text += f", {trace.distance_m:.1f} m, {trace.energy_j:.0f} J in {trace.duration_s:.1f} s"
+    rec.log("events", rr.TextLog(text, level=level))
+    rec.reset_time()
+
+
+def _log_rover_shapes(rec: rr.RecordingStream, scenario: Scenario, rover_path: str, rgb: tuple[int, int, int]) -> None:
+    import rerun as rr
+
+    p: RoverParams = scenario.rover
+    r = p.wheel_radius_m
+    body_half = [0.5 * p.wheelbase_m + 0.2 * r, max(0.5 * p.track_m - 0.7 * r, 0.2 * r), 0.5 * r]
+    rec.log(f"{rover_path}/body", rr.Boxes3D(
+        centers=[[0.0, 0.0, 0.5 * r]], half_sizes=[body_half], colors=[rgb],
+        fill_mode=rr.components.FillMode.Solid), static=True)
+    # Panel: 5:4 plate of the rover's panel area, its normal tilted towards the rear.
+    length = math.sqrt(p.panel_area_m2 * 1.25)
+    width = p.panel_area_m2 / length
+    tilt = math.radians(p.panel_tilt_deg)
+    rec.log(f"{rover_path}/panel", rr.Boxes3D(
+        centers=[[0.0, 0.0, 1.3 * r]], half_sizes=[[0.5 * length, 0.5 * width, 0.004]],
+        rotation_axis_angles=[rr.RotationAxisAngle(axis=[0.0, 1.0, 0.0], radians=-tilt)],
+        colors=[(25, 40, 115)], fill_mode=rr.components.FillMode.Solid), static=True)
+    hx, hy = 0.5 * p.wheelbase_m, 0.5 * p.track_m
+    rec.log(f"{rover_path}/wheels", rr.Cylinders3D(
+        lengths=[0.8 * r] * 4, radii=[r] * 4,
+        centers=[[hx, hy, 0.0], [hx, -hy, 0.0], [-hx, hy, 0.0], [-hx, -hy, 0.0]],
+        rotation_axis_angles=[rr.RotationAxisAngle(axis=[1.0, 0.0, 0.0], degrees=90.0)] * 4,
+        colors=[(40, 40, 40)], fill_mode=rr.components.FillMode.Solid), static=True)

@@ -1,0 +1,176 @@
+"""The static world of a recording: terrain mesh, rocks, sun, start and goal, the planned paths."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from planner.grid import cell_to_world
+
+if TYPE_CHECKING:
+    import rerun as rr
+
+    from planner.plan import PlanResult
+    from planner.scenarios import Scenario
+
+#: Height of the rock boxes drawn on obstacle cells, as a fraction of the cell size.
+ROCK_HEIGHT_FRACTION = 0.3
+
+#: Height of the planned paths above the terrain, metres (keeps them visible over the mesh).
+PLAN_LIFT_M = 0.05
+
+#: Colours (RGB) given to the algorithms in the order of the run's algorithm list.
+PALETTE: tuple[tuple[int, int, int], ...] = (
+    (31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
+    (140, 86, 75), (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207),
+)
+
+#: Stops of the elevation colour ramp (low to high): deep basalt to pale dust.
+_ELEVATION_STOPS = np.array(
+    [[40, 30, 60], [110, 50, 40], [180, 90, 50], [220, 160, 100], [250, 235, 200]], dtype=float
+)
+
+
+def elevation_colors(elevation_norm: np.ndarray) -> np.ndarray:
+    """RGB ``uint8`` colours of normalised elevations in [0, 1] (a dark-to-pale ramp).
+
+    Parameters
+    ----------
+    elevation_norm
+        Array of any shape with values in [0, 1] (clipped).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``uint8`` array of shape ``elevation_norm.shape + (3,)``.
+    """
+    e = np.clip(np.asarray(elevation_norm, dtype=float), 0.0, 1.0)
+    pos = e * (len(_ELEVATION_STOPS) - 1)
+    lo = np.minimum(np.floor(pos).astype(np.int64), len(_ELEVATION_STOPS) - 2)
+    frac = (pos - lo)[..., None]
+    rgb = _ELEVATION_STOPS[lo] * (1.0 - frac) + _ELEVATION_STOPS[lo + 1] * frac
+    return np.round(rgb).astype(np.uint8)
+
+
+def terrain_mesh(
+    elevation_m: np.ndarray, elevation_norm: np.ndarray, cell_size_m: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Triangle mesh of a terrain grid with one vertex per cell centre.
+
+    Parameters
+    ----------
+    elevation_m
+        ``(H, W)`` heights of the cell centres, metres.
+    elevation_norm
+        ``(H, W)`` heights normalised to [0, 1] (for the colours).
+    cell_size_m
+        Cell edge length, metres.
+
+    Returns
+    -------
+    vertices, triangles, colors
+        ``(H*W, 3)`` float32 positions (vertex ``r*W + c`` is cell ``(r, c)``), ``(2*(H-1)*(W-1),
+        3)`` uint32 counter-clockwise (upward-facing) triangles and ``(H*W, 3)`` uint8 colours.
+    """
+    elevation_m = np.asarray(elevation_m, dtype=float)
+    h, w = elevation_m.shape
+    rows, cols = np.mgrid[0:h, 0:w]
+    xy = cell_to_world(np.stack([rows, cols], axis=-1).reshape(-1, 2), cell_size_m)
+    vertices = np.column_stack([xy, elevation_m.reshape(-1)]).astype(np.float32)
+    idx = np.arange(h * w, dtype=np.uint32).reshape(h, w)
+    a = idx[:-1, :-1].ravel()  # (r, c)
+    b = idx[:-1, 1:].ravel()  # (r, c+1): +x
+    c = idx[1:, :-1].ravel()  # (r+1, c): +y
+    d = idx[1:, 1:].ravel()
+    triangles = np.concatenate([np.column_stack([a, b, d]), np.column_stack([a, d, c])])
+    colors = elevation_colors(np.asarray(elevation_norm).reshape(-1))
+    return vertices, triangles, colors
+
+
+def algorithm_colour(algorithm: str, algorithms: Sequence[str]) -> tuple[int, int, int]:
+    """The colour of an algorithm: its place in the run's list, or a stable one for an unlisted name."""
+    try:
+        i = list(algorithms).index(algorithm)
+    except ValueError:
+        i = len(algorithms) + sum(algorithm.encode())  # stable colour for an unlisted name
+    return PALETTE[i % len(PALETTE)]
+
+
+def lighter(rgb: tuple[int, int, int], amount: float = 0.5) -> tuple[int, int, int]:
+    """``rgb`` moved ``amount`` of the way towards white."""
+    r, g, b = (int(round(v + (255 - v) * amount)) for v in rgb)
+    return (r, g, b)
+
+
+def log_world(rec: rr.RecordingStream, scenario: Scenario, results: list[PlanResult],
+              algorithms: Sequence[str]) -> None:
+    """Log the static world: terrain, obstacles, the sun and every planned path.
+
+    Parameters
+    ----------
+    results
+        The run's plan results; path ``k`` of algorithm ``a`` goes to ``world/plan/a/k``.
+    """
+    import rerun as rr
+
+    cm = scenario.costmap
+    s = cm.cell_size_m
+    rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+    vertices, triangles, colors = terrain_mesh(cm.elevation_m, cm.elevation_norm, s)
+    rec.log("world/terrain", rr.Mesh3D(vertex_positions=vertices, triangle_indices=triangles,
+                                       vertex_colors=colors), static=True)
+    rocks = np.argwhere(cm.obstacle)
+    if len(rocks):
+        hz = 0.5 * ROCK_HEIGHT_FRACTION * s
+        xy = cell_to_world(rocks, s)
+        z = cm.elevation_m[rocks[:, 0], rocks[:, 1]] + hz
+        rec.log("world/obstacles", rr.Boxes3D(
+            centers=np.column_stack([xy, z]), half_sizes=[0.4 * s, 0.4 * s, hz],
+            colors=[(95, 60, 45)], fill_mode=rr.components.FillMode.Solid), static=True)
+    _log_sun(rec, scenario)
+    _log_endpoints(rec, scenario)
+    for result in results:
+        rgb = algorithm_colour(result.algorithm, algorithms)
+        for k, metrics in enumerate(result.paths):
+            cells = np.asarray(metrics.cells, dtype=np.int64).reshape(-1, 2)
+            if len(cells) == 0:
+                continue
+            xy = cell_to_world(cells, s)
+            z = cm.elevation_m[cells[:, 0], cells[:, 1]] + PLAN_LIFT_M
+            label = f"{result.algorithm}-{k}: {metrics.length_m:.1f} m, {metrics.energy_j:.0f} J"
+            rec.log(f"world/plan/{result.algorithm}/{k}", rr.LineStrips3D(
+                [np.column_stack([xy, z])], radii=0.03 * s, colors=[rgb], labels=[label],
+                show_labels=False), static=True)
+
+
+def _log_sun(rec: rr.RecordingStream, scenario: Scenario) -> None:
+    import rerun as rr
+
+    sun = scenario.sun
+    if sun is None:
+        return
+    cm = scenario.costmap
+    rows, cols = cm.shape
+    span = max(rows, cols) * cm.cell_size_m
+    centre = [0.5 * cols * cm.cell_size_m, 0.5 * rows * cm.cell_size_m,
+              float(cm.elevation_m.max()) + 0.1 * span]
+    rec.log("world/sun", rr.Arrows3D(
+        origins=[centre], vectors=[sun.direction * 0.25 * span], radii=0.01 * span,
+        colors=[(255, 200, 0)],
+        labels=[f"sun: azimuth {sun.azimuth_deg:g} deg, elevation {sun.elevation_deg:g} deg"]),
+        static=True)
+
+
+def _log_endpoints(rec: rr.RecordingStream, scenario: Scenario) -> None:
+    import rerun as rr
+
+    sc = scenario
+    cm = sc.costmap
+    cells = np.array([sc.start, sc.goal], dtype=np.int64)
+    xy = cell_to_world(cells, cm.cell_size_m)
+    z = cm.elevation_m[cells[:, 0], cells[:, 1]] + PLAN_LIFT_M
+    rec.log("world/endpoints", rr.Points3D(
+        np.column_stack([xy, z]), radii=0.2 * cm.cell_size_m, colors=[(0, 200, 0), (220, 0, 0)],
+        labels=["start", "goal"]), static=True)
