@@ -39,8 +39,6 @@ def main() -> int:
     m = scene.model
     nstep = config.control_period_steps
     settle = max(1, int(round(config.settle_s / m.opt.timestep)))
-    left = [int(scene.wheel_actuators[i]) for i in scene.left_wheels]
-    right = [int(scene.wheel_actuators[i]) for i in scene.right_wheels]
     best_ep = best_base = float("inf")
     for _ in range(args.repeat):
         t0 = time.perf_counter()
@@ -53,10 +51,7 @@ def main() -> int:
         mujoco.mj_step(m, d, settle)
         ctrl = d.ctrl
         for wl, wr in cmd[:-1]:  # the last row ends the episode without a step
-            for a in left:
-                ctrl[a] = wl
-            for a in right:
-                ctrl[a] = wr
+            scene.drive(ctrl, wl, wr)
             mujoco.mj_step(m, d, nstep)
         best_base = min(best_base, time.perf_counter() - t0)
     steps = settle + (trace.steps - 1) * nstep

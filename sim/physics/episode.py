@@ -149,9 +149,7 @@ def simulate(
     timeout_s = config.timeout_factor * follower.length_m / slowest + config.timeout_slack_s
     max_ticks = int(timeout_s / dt_ctrl) + 1
     limit = float(np.min(np.abs(m.actuator_ctrlrange[scene.wheel_actuators])))
-    acts = [int(a) for a in scene.wheel_actuators]
-    left = [acts[i] for i in scene.left_wheels]
-    right = [acts[i] for i in scene.right_wheels]
+    ip, iq = scene.sensor["position"].start, scene.sensor["orientation"].start  # (x, y, z), (w, x, y, z)
     width_m, height_m = scene.map_size_m
     cos_tip = math.cos(math.radians(config.tip_deg))
     stuck_ticks = max(1, int(round(config.stuck_window_s / dt_ctrl)))
@@ -173,8 +171,8 @@ def simulate(
         for tick in range(max_ticks):
             buf[tick] = sd
             n = tick + 1
-            px, py = sd[0], sd[1]
-            qw, qx, qy, qz = sd[3], sd[4], sd[5], sd[6]
+            px, py = sd[ip], sd[ip + 1]
+            qw, qx, qy, qz = sd[iq], sd[iq + 1], sd[iq + 2], sd[iq + 3]
             if not (px == px and qw == qw):  # NaN
                 outcome, reason = "unstable", "state became NaN"
                 break
@@ -205,10 +203,7 @@ def simulate(
             wl, wr = follower.wheel_speeds(v, w, track, radius, limit)
             cmd[tick, 0] = wl
             cmd[tick, 1] = wr
-            for a in left:
-                ctrl[a] = wl
-            for a in right:
-                ctrl[a] = wr
+            scene.drive(ctrl, wl, wr)
             mujoco.mj_step(m, d, nstep)
         if outcome != "unstable" and any(wn.number for wn in d.warning):
             outcome, reason = "unstable", _warning_text(d)

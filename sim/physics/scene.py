@@ -165,6 +165,13 @@ class Scene:
     sun_direction: np.ndarray | None
     map_size_m: tuple[float, float]
 
+    def drive(self, ctrl: np.ndarray, left_radps: float, right_radps: float) -> None:
+        """Set the wheel actuators' velocity targets in ``ctrl`` (``data.ctrl``): skid steering."""
+        for i in self.left_wheels:
+            ctrl[self.wheel_actuators[i]] = left_radps
+        for i in self.right_wheels:
+            ctrl[self.wheel_actuators[i]] = right_radps
+
 
 def build_scene(
     scenario: Scenario,
@@ -215,7 +222,26 @@ def build_scene(
         raise InputError(f"heightfield upsampling must be >= 1, got {upsample}")
     s = cm.cell_size_m
     rover_spec = load_rover_spec(model_path)
+    spec = _world_spec(rover_spec, scenario, timestep_s)
+    verts = hfield_vertices(cm.elevation_m, s, upsample)
+    zmin, zrange = _add_terrain(spec, verts, (w * s, h * s))
+    rock_cells = rock_cells_near(cm.obstacle, cells, rock_margin_cells)
+    _add_rocks(spec, verts, rock_cells, s, upsample, zmin)
+    sun = _add_sun(spec, scenario, (w * s, h * s), zmin + zrange)
+    start_xyz, yaw = _add_rover(spec, rover_spec, scenario, cells, rover, crr)
+    try:
+        model = spec.compile()
+    except ValueError as exc:
+        raise InputError(f"scene does not compile: {' '.join(str(exc).split())}") from None
+    sensor, act, left, right = _rover_indices(model)
+    return Scene(model=model, cells=cells, rock_cells=rock_cells, start_xyz=start_xyz, start_yaw_rad=yaw,
+                 sensor=sensor, wheel_actuators=act, left_wheels=left, right_wheels=right,
+                 sun_direction=sun, map_size_m=(w * s, h * s))
 
+
+def _world_spec(rover_spec: mujoco.MjSpec, scenario: Scenario, timestep_s: float | None) -> mujoco.MjSpec:
+    """An empty world with the rover file's solver options, the scenario's gravity and timestep."""
+    cm = scenario.costmap
     spec = mujoco.MjSpec()
     spec.modelname = "rover_scene"
     opt = spec.option
@@ -224,10 +250,16 @@ def build_scene(
     opt.integrator, opt.cone, opt.impratio, opt.solver = ropt.integrator, ropt.cone, ropt.impratio, ropt.solver
     opt.gravity = [0.0, 0.0, -float(scenario.gravity_mps2)]
     spec.visual.global_.offwidth = 1280
-    spec.stat.extent = max(w, h) * s
+    spec.stat.extent = max(cm.shape) * cm.cell_size_m
+    return spec
 
-    # Terrain.
-    verts = hfield_vertices(cm.elevation_m, s, upsample)
+
+def _add_terrain(spec: mujoco.MjSpec, verts: np.ndarray, size_m: tuple[float, float]) -> tuple[float, float]:
+    """The heightfield geom ``terrain`` over ``[0, width] x [0, height]``; returns its base and range (m).
+
+    MuJoCo stores heights normalised to [0, 1] and scales them by ``size[2]`` (DESIGN.md §7).
+    """
+    width_m, height_m = size_m
     zmin = float(verts.min())
     zrange = float(verts.max()) - zmin
     norm = (verts - zmin) / zrange if zrange > 1e-9 else np.zeros_like(verts)
@@ -235,35 +267,48 @@ def build_scene(
         norm[0, 0] = 1.0  # a constant field cannot be normalised; a 1 mm corner keeps it flat
         zrange = 1e-3
     hf = spec.add_hfield(name="terrain", nrow=verts.shape[0], ncol=verts.shape[1],
-                         size=[w * s / 2, h * s / 2, zrange, 1.0])
+                         size=[width_m / 2, height_m / 2, zrange, 1.0])
     hf.userdata = norm.ravel().astype(np.float32).tolist()
     spec.worldbody.add_geom(name="terrain", type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname="terrain",
-                            pos=[w * s / 2, h * s / 2, zmin], rgba=[0.72, 0.45, 0.30, 1.0],
+                            pos=[width_m / 2, height_m / 2, zmin], rgba=[0.72, 0.45, 0.30, 1.0],
                             friction=[0.8, 0.02, 0.01], condim=3)
+    return zmin, zrange
 
-    # Rocks.
-    rock_cells = rock_cells_near(cm.obstacle, cells, rock_margin_cells)
+
+def _add_rocks(spec: mujoco.MjSpec, verts: np.ndarray, rock_cells: np.ndarray, cell_size_m: float,
+               upsample: int, zmin: float) -> None:
+    """One box per map rock cell in the body ``rocks`` (sunk 0.1 m, :data:`ROCK_HEIGHT_M` above the
+    cell's highest vertex), so that one contact sensor counts rover-rock contacts."""
     rocks = spec.worldbody.add_body(name="rocks")
     sub = upsample
-    for r, c in rock_cells:
+    centres = cell_to_world(rock_cells, cell_size_m).reshape(-1, 2)
+    half = ROCK_HALF_WIDTH_CELLS * cell_size_m
+    for (r, c), (x, y) in zip(rock_cells, centres, strict=True):
         patch = verts[r * sub : (r + 1) * sub + 1, c * sub : (c + 1) * sub + 1]
         lo, hi = float(patch.min()) - 0.1, float(patch.max()) + ROCK_HEIGHT_M
-        x, y = (c + 0.5) * s, (r + 0.5) * s
-        rocks.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, pos=[x, y, (lo + hi) / 2],
-                       size=[ROCK_HALF_WIDTH_CELLS * s, ROCK_HALF_WIDTH_CELLS * s, (hi - lo) / 2],
-                       rgba=[0.35, 0.30, 0.28, 1.0])
+        rocks.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, pos=[float(x), float(y), (lo + hi) / 2],
+                       size=[half, half, (hi - lo) / 2], rgba=[0.35, 0.30, 0.28, 1.0])
     if len(rock_cells) == 0:  # keep the body (and the contact sensor) valid
         rocks.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.01], pos=[-10.0, -10.0, zmin - 10.0],
                        contype=0, conaffinity=0)
 
-    # Sun.
+
+def _add_sun(spec: mujoco.MjSpec, scenario: Scenario, size_m: tuple[float, float], top_m: float) -> np.ndarray | None:
+    """A directional light from the sun (straight down without one); returns the sun direction."""
     sun = scenario.sun.direction if scenario.sun is not None else None
     light_dir = -sun if sun is not None and sun[2] > 0 else np.array([0.0, 0.0, -1.0])
     spec.worldbody.add_light(name="sun", type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
-                             dir=light_dir.tolist(), pos=[w * s / 2, h * s / 2, zmin + zrange + 20],
+                             dir=light_dir.tolist(), pos=[size_m[0] / 2, size_m[1] / 2, top_m + 20],
                              diffuse=[0.9, 0.9, 0.9], castshadow=False)
+    return sun
 
-    # Rover at the start, facing the first move.
+
+def _add_rover(spec: mujoco.MjSpec, rover_spec: mujoco.MjSpec, scenario: Scenario, cells: np.ndarray,
+               rover: RoverParams, crr: float | None) -> tuple[np.ndarray, float]:
+    """Attach the rover at the start, facing the first move, dropped just clear of the ground under
+    its wheels; add the rover-rock contact sensor. Returns the start position and yaw."""
+    cm = scenario.costmap
+    s = cm.cell_size_m
     start_xy = cell_to_world(cells[0], s)
     yaw = float(HEADINGS_RAD[path_moves(cells)[0]]) if len(cells) > 1 else 0.0
     # Drop height: clear the highest terrain under the wheels (the start may be on a slope).
@@ -277,19 +322,19 @@ def build_scene(
         for g in rover_spec.geoms:
             if g.type == mujoco.mjtGeom.mjGEOM_CYLINDER and g.name.startswith("wheel"):
                 g.friction = [g.friction[0], g.friction[1], float(crr) * rover.wheel_radius_m]
-    rover_spec.option.timestep = opt.timestep  # same options on both sides: no attach conflict
-    rover_spec.option.gravity = opt.gravity
+    rover_spec.option.timestep = spec.option.timestep  # same options on both sides: no attach conflict
+    rover_spec.option.gravity = spec.option.gravity
     frame = spec.worldbody.add_frame(pos=[float(start_xy[0]), float(start_xy[1]), z0],
                                      quat=[math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
     spec.attach(rover_spec, prefix="rover/", frame=frame)
     spec.add_sensor(name="rock_contact", type=mujoco.mjtSensor.mjSENS_CONTACT,
                     objtype=mujoco.mjtObj.mjOBJ_XBODY, objname="rover/rover",
                     reftype=mujoco.mjtObj.mjOBJ_BODY, refname="rocks", intprm=[1, 0, 1])
-    try:
-        model = spec.compile()
-    except ValueError as exc:
-        raise InputError(f"scene does not compile: {' '.join(str(exc).split())}") from None
+    return np.array([start_xy[0], start_xy[1], z0]), yaw
 
+
+def _rover_indices(model: mujoco.MjModel) -> tuple[dict[str, slice], np.ndarray, tuple[int, ...], tuple[int, ...]]:
+    """Sensor slices by name, the wheel actuator ids, and which wheels are left (+y) and right."""
     sensor: dict[str, slice] = {}
     for i in range(model.nsensor):
         name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SENSOR, i).removeprefix("rover/")
@@ -297,16 +342,11 @@ def build_scene(
         sensor[name] = slice(adr, adr + int(model.sensor_dim[i]))
     act = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"rover/wheel_{wh}")
                     for wh in WHEELS])
-    # Left/right from the wheels' body positions (y > 0 is left in the body frame).
-    ypos = []
-    for wh in WHEELS:
-        jid = int(model.actuator_trnid[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR,
-                                                         f"rover/wheel_{wh}"), 0])
+    ypos = []  # from the wheels' body positions (y > 0 is left in the body frame)
+    for a in act:
+        jid = int(model.actuator_trnid[int(a), 0])
         body = int(model.jnt_bodyid[jid])
         ypos.append(float(model.body_pos[int(model.body_parentid[body])][1] + model.body_pos[body][1]))
     left = tuple(i for i, y in enumerate(ypos) if y > 0)
     right = tuple(i for i, y in enumerate(ypos) if y <= 0)
-    return Scene(model=model, cells=cells, rock_cells=rock_cells,
-                 start_xyz=np.array([start_xy[0], start_xy[1], z0]), start_yaw_rad=yaw,
-                 sensor=sensor, wheel_actuators=act, left_wheels=left, right_wheels=right,
-                 sun_direction=sun, map_size_m=(w * s, h * s))
+    return sensor, act, left, right
