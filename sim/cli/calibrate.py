@@ -39,8 +39,8 @@ def run(args: argparse.Namespace) -> int:
     from rich.table import Table
 
     from planner.rover import CALIBRATION_FILE, DESIGN_FILE, RoverParams
-    from sim.experiments.runfiles import write_json_atomic
     from sim.physics.calibrate import calibration_cases, fit, measure
+    from sim.recording.runfiles import write_json_atomic
 
     design = RoverParams.from_mapping(json.loads(DESIGN_FILE.read_text()))  # not the old calibration
     cases = calibration_cases(gravities=tuple(GRAVITIES.values()), rover=design)

@@ -15,6 +15,7 @@ import shlex
 import sys
 from pathlib import Path
 
+from sim import default_log_dir
 from sim.cli.common import add_parallel_arguments, default_workers, progress_bar, sigterm_as_interrupt
 
 HELP = "reproduce the paper's Table 1 with physics columns (paper-sim 0..79 and mars at 70/250 deg)"
@@ -40,7 +41,7 @@ def run(args: argparse.Namespace) -> int:
 
     spec = reproduce_spec(args.runs, parse_environments(args.environments), simulate=args.simulate,
                           mars=args.mars)
-    out = args.out or Path("logs") / ("reproduce" if args.simulate else "reproduce-no-sim")
+    out = args.out or default_log_dir() / ("reproduce" if args.simulate else "reproduce-no-sim")
     with sigterm_as_interrupt(), progress_bar("reproduce", enabled=sys.stderr.isatty()) as update:
         from sim.experiments.sweep import run_sweep
 

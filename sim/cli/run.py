@@ -43,7 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true",
                         help="print the rover.run/1 JSON document on stdout (the table goes to stderr)")
     parser.add_argument("--log-dir", type=Path, default=None, metavar="DIR",
-                        help="folder of the run's .json (and .rrd) files (default: logs/)")
+                        help="folder of the run's .json (and .rrd) files (default: the checkout's logs/, else ./logs)")
     parser.add_argument("--no-log", action="store_true", help="do not write the rerun .rrd recording")
     parser.add_argument("--model", type=Path, default=None, metavar="FILE",
                         help="rover MJCF model (default: models/rover.xml)")
@@ -92,7 +92,7 @@ class _RunFiles(RunObserver):
                             recording=None if self.rrd is None else str(self.rrd))
 
     def write(self, complete: bool) -> dict[str, Any]:
-        from sim.experiments.runfiles import write_json_atomic
+        from sim.recording.runfiles import write_json_atomic
 
         doc = self.document(complete)
         write_json_atomic(self.json_path, doc)
@@ -130,14 +130,14 @@ def run(args: argparse.Namespace) -> int:
     from rich.console import Console
 
     from planner.rover import RoverParams
-    from sim import LOGS_DIR
+    from sim import default_log_dir
     from sim.experiments.compare import summary_markdown
     from sim.experiments.pipeline import RunConfig, run_pipeline
-    from sim.experiments.runfiles import ensure_log_dir, run_stem
     from sim.physics.calibrate import FITTED
     from sim.physics.episode import EpisodeConfig
     from sim.physics.scene import check_model_matches, load_rover_spec
     from sim.recording.rrdfile import recording_path
+    from sim.recording.runfiles import ensure_log_dir, run_stem
     from sim.recording.session import RunRecording, check_rerun_enabled
 
     algorithms = check_algorithms(args.algorithm or default_algorithms())
@@ -152,7 +152,7 @@ def run(args: argparse.Namespace) -> int:
         scenario = dataclasses.replace(scenario, rover=rover)
     # a bad model, or one that does not weigh what the planner assumes, is bad input, before any work
     check_model_matches(load_rover_spec(args.model), scenario.rover, args.model)
-    log_dir = ensure_log_dir(args.log_dir if args.log_dir is not None else LOGS_DIR)
+    log_dir = ensure_log_dir(args.log_dir if args.log_dir is not None else default_log_dir())
     stem = run_stem(args.scenario, scenario.seed)
     json_path = log_dir / f"{stem}.json"
     command = "rover run " + shlex.join(sys.argv[2:]) if sys.argv[1:2] == ["run"] else None

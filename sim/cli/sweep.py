@@ -11,6 +11,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from sim import default_log_dir
 from sim.cli.common import add_parallel_arguments, default_workers, progress_bar, sigterm_as_interrupt
 
 HELP = "run a sweep of scenarios x algorithms x seeds x sun angles from a TOML file (resumable, parallel)"
@@ -34,7 +35,7 @@ def run(args: argparse.Namespace) -> int:
     from sim.experiments.sweep import load_sweep, run_sweep
 
     spec = load_sweep(args.file, simulate=args.simulate)
-    out = args.out or Path("logs") / f"sweep-{spec.name}"
+    out = args.out or default_log_dir() / f"sweep-{spec.name}"
     with sigterm_as_interrupt(), progress_bar(f"sweep {spec.name}", enabled=sys.stderr.isatty()) as update:
         outcome = run_sweep(spec, out, workers=default_workers(args.workers), backend=args.backend,
                             address=args.address, progress=update, time_limit_s=args.time_limit)

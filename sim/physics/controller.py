@@ -25,6 +25,17 @@ def wrap_angle(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
+#: Largest forward speed while holding a corner during a turn in place (m/s), and its gain (1/s).
+CREEP_SPEED_MPS = 0.1
+CREEP_GAIN_PER_S = 1.0
+#: Speed floor added to the braking curve so the rover never stalls short of a stop (m/s).
+APPROACH_SPEED_MPS = 0.03
+#: Smallest fraction of the speed kept when the lookahead point is off the heading (cos alpha).
+MIN_ALIGNMENT_FACTOR = 0.2
+#: Smallest distance to the lookahead point in the curvature formula (m; avoids dividing by ~0).
+MIN_PURSUIT_DISTANCE_M = 0.05
+
+
 @dataclass(frozen=True)
 class ControllerParams:
     """Tuning of the path follower.
@@ -124,48 +135,60 @@ class PathFollower:
     def command(self, x: float, y: float, yaw: float) -> tuple[float, float]:
         """Forward speed (m/s) and yaw rate (rad/s) for the rover at ``(x, y)`` heading ``yaw``.
 
-        Updates the follower's state (current segment, turning, ``progress_m``, ``done``).
+        Updates the follower's state (current segment, turning, ``progress_m``, ``done``): a turn in
+        place at a stop, else pure pursuit along the current leg up to the next stop.
         """
         if self.done:
             return 0.0, 0.0
-        p = self.params
-        i = self.seg
         if self.turning:
-            target = self.seg_heading[i]
-            err = wrap_angle(target - yaw)
-            if abs(err) < self._tol_rad:
-                self.turning = False
-            else:
-                rate = self.seg_turn_rate[i]
-                w = max(-rate, min(rate, p.heading_gain * err))
-                # hold the corner point: creep along the heading towards it
-                ax, ay = self.wx[i], self.wy[i]
-                fwd = (ax - x) * math.cos(yaw) + (ay - y) * math.sin(yaw)
-                return max(-0.1, min(0.1, 1.0 * fwd)), w
-        # Project on the current segment; advance through bends that need no stop.
-        while True:
-            ax, ay = self.wx[i], self.wy[i]
-            length = self.seg_len[i]
-            hx = math.cos(self.seg_heading[i])
-            hy = math.sin(self.seg_heading[i])
-            t = (x - ax) * hx + (y - ay) * hy
-            if t < length or self.stop[i]:
-                break
-            i += 1
-            self.seg = i
-        self.progress_m = self.seg_start_s[i] + max(0.0, min(t, length))
-        remaining = length - t
-        if self.stop[i] and remaining < p.arrive_tolerance_m:
+            turn = self._turn_in_place(x, y, yaw)
+            if turn is not None:
+                return turn
+        i, t = self._advance(x, y)
+        remaining = self.seg_len[i] - t
+        if self.stop[i] and remaining < self.params.arrive_tolerance_m:
             if i == self.nseg - 1:
                 self.done = True
                 return 0.0, 0.0
             self.seg = i + 1
             self.turning = True
             return self.command(x, y, yaw)
-        # Lookahead point along the polyline, not beyond the next stop.
-        look = p.lookahead_m
+        return self._pursue(x, y, yaw, i, t, remaining)
+
+    def _turn_in_place(self, x: float, y: float, yaw: float) -> tuple[float, float] | None:
+        """Turning towards the current segment's heading, holding the corner; ``None`` once aligned."""
+        p = self.params
+        i = self.seg
+        err = wrap_angle(self.seg_heading[i] - yaw)
+        if abs(err) < self._tol_rad:
+            self.turning = False
+            return None
+        rate = self.seg_turn_rate[i]
+        w = max(-rate, min(rate, p.heading_gain * err))
+        # hold the corner point: creep along the heading towards it
+        fwd = (self.wx[i] - x) * math.cos(yaw) + (self.wy[i] - y) * math.sin(yaw)
+        return max(-CREEP_SPEED_MPS, min(CREEP_SPEED_MPS, CREEP_GAIN_PER_S * fwd)), w
+
+    def _advance(self, x: float, y: float) -> tuple[int, float]:
+        """Project on the current segment, advancing through bends that need no stop; the segment
+        and the distance along it (updates ``seg`` and ``progress_m``)."""
+        i = self.seg
+        while True:
+            ax, ay = self.wx[i], self.wy[i]
+            length = self.seg_len[i]
+            t = (x - ax) * math.cos(self.seg_heading[i]) + (y - ay) * math.sin(self.seg_heading[i])
+            if t < length or self.stop[i]:
+                break
+            i += 1
+            self.seg = i
+        self.progress_m = self.seg_start_s[i] + max(0.0, min(t, length))
+        return i, t
+
+    def _pursue(self, x: float, y: float, yaw: float, i: int, t: float, remaining: float) -> tuple[float, float]:
+        """Pure pursuit of the lookahead point (not beyond the next stop), slowing to stop there."""
+        p = self.params
         j = i
-        s_along = max(t, 0.0) + look
+        s_along = max(t, 0.0) + p.lookahead_m
         while s_along > self.seg_len[j] and not self.stop[j]:
             s_along -= self.seg_len[j]
             j += 1
@@ -175,17 +198,16 @@ class PathFollower:
         dx, dy = lx - x, ly - y
         dist = math.hypot(dx, dy)
         alpha = wrap_angle(math.atan2(dy, dx) - yaw)
-        # Distance to the next stop along the path, for the approach speed.
-        to_stop = remaining
+        to_stop = remaining  # distance to the next stop along the path, for the approach speed
         k = i
         while not self.stop[k]:
             k += 1
             to_stop += self.seg_len[k]
-        v = min(self.seg_speed[i], math.sqrt(2.0 * p.decel_mps2 * max(to_stop, 0.0)) + 0.03)
+        v = min(self.seg_speed[i], math.sqrt(2.0 * p.decel_mps2 * max(to_stop, 0.0)) + APPROACH_SPEED_MPS)
         if abs(alpha) > 0.5 * math.pi:  # behind us (overshoot or disturbance): turn towards it
             return 0.0, max(-self.seg_turn_rate[i], min(self.seg_turn_rate[i], p.heading_gain * alpha))
-        v *= max(0.2, math.cos(alpha))
-        w = 2.0 * v * math.sin(alpha) / max(dist, 0.05)
+        v *= max(MIN_ALIGNMENT_FACTOR, math.cos(alpha))
+        w = 2.0 * v * math.sin(alpha) / max(dist, MIN_PURSUIT_DISTANCE_M)
         return v, w
 
     def wheel_speeds(self, v: float, w: float, track_m: float, wheel_radius_m: float,

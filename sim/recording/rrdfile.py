@@ -9,7 +9,7 @@ import sys
 from importlib import metadata
 from pathlib import Path
 
-from sim.experiments.runfiles import ensure_log_dir
+from sim.recording.runfiles import ensure_log_dir
 
 
 def recording_path(log_dir: Path, stem: str) -> Path:
@@ -18,9 +18,9 @@ def recording_path(log_dir: Path, stem: str) -> Path:
     Parameters
     ----------
     log_dir
-        The log folder (``--log-dir``, default :data:`sim.LOGS_DIR`).
+        The log folder (``--log-dir``, default :func:`sim.default_log_dir`).
     stem
-        The run's file stem (:func:`sim.experiments.runfiles.run_stem`).
+        The run's file stem (:func:`sim.recording.runfiles.run_stem`).
 
     Raises
     ------

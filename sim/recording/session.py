@@ -43,9 +43,9 @@ from types import TracebackType
 from typing import TYPE_CHECKING, Any
 
 from planner.errors import InputError
-from sim.experiments.runfiles import ensure_log_dir
 from sim.recording.blueprint import blueprint
 from sim.recording.rrdfile import package_version
+from sim.recording.runfiles import ensure_log_dir
 from sim.recording.series import episode_name, log_episode
 from sim.recording.world import log_world
 

@@ -237,7 +237,7 @@ def write_report(outcome: SweepOutcome, spec: SweepSpec, out: Path, command: str
                  make_figures: bool = True) -> dict[str, Any]:
     """Write every output of ``rover reproduce`` into ``out``; the table's computed rows are read
     back from ``rows.csv``. Returns the ``reproduce.json`` document."""
-    from sim.experiments.runfiles import write_json_atomic
+    from sim.recording.runfiles import write_json_atomic
 
     out = Path(out)
     files = write_rows(outcome, out)

@@ -64,7 +64,7 @@ def read_rows_csv(path: Path) -> list[Row]:
 
 def write_rows(outcome: SweepOutcome, out: Path) -> dict[str, Path]:
     """Write ``rows.csv`` and ``rows.json`` (rows plus every planned path) into ``out``."""
-    from sim.experiments.runfiles import write_json_atomic
+    from sim.recording.runfiles import write_json_atomic
 
     out = Path(out)
     csv_path, json_path = out / "rows.csv", out / "rows.json"

@@ -136,7 +136,7 @@ def run_sweep(
     -------
     SweepOutcome
     """
-    from sim.experiments.runfiles import ensure_log_dir
+    from sim.recording.runfiles import ensure_log_dir
 
     if backend not in BACKENDS:
         raise InputError(f"unknown backend {backend!r} (choose from {', '.join(BACKENDS)})")

@@ -30,8 +30,8 @@ _RANGE = re.compile(r"paper-sim:(\d+)-(\d+)(?:/(\d+))?")
 #: Files whose content decides an item's result (relative to the repository root): the planner,
 #: its rover data and calibration, the physics, the ground-truth world, the experiments (pipeline,
 #: comparison, sweep) and the rover model. A test checks that every module an item imports is covered.
-INPUT_FILES = ("planner/*.py", "planner/data/*", "models/*.xml", "sim/physics/*.py", "sim/world/*.py",
-               "sim/experiments/*.py")
+INPUT_FILES = ("planner/**/*.py", "planner/data/*", "models/*.xml", "sim/physics/**/*.py", "sim/world/**/*.py",
+               "sim/experiments/**/*.py")
 
 
 
