@@ -26,6 +26,13 @@ from planner.errors import InputError
 
 log = logging.getLogger(__name__)
 
+#: Bounds on a costmap's numbers, chosen so that every derived value (slopes, normals, per-move
+#: lengths and energies, and their sums over any path) stays finite and printable as JSON:
+#: cells from 1 mm to 100 km, heights within 100 km of the datum (Mars' whole relief is ~30 km).
+MIN_CELL_SIZE_M = 1e-3
+MAX_CELL_SIZE_M = 1e5
+MAX_ABS_ELEVATION_M = 1e5
+
 #: Bytes of memory a planning run needs per grid cell (layers, successor table, move tables,
 #: search state), measured on a 1000x1000 map and rounded up.
 BYTES_PER_CELL = 600
@@ -87,11 +94,13 @@ class Costmap:
     Parameters
     ----------
     cell_size_m
-        Cell edge length in metres (> 0).
+        Cell edge length in metres, in [``MIN_CELL_SIZE_M``, ``MAX_CELL_SIZE_M``] = [1 mm, 100 km].
     obstacle
-        ``(H, W)`` array, nonzero where a rock blocks the cell.
+        ``(H, W)`` array of booleans or real numbers, nonzero where a rock blocks the cell (NaN
+        is refused, not counted as a rock).
     elevation_m
-        ``(H, W)`` finite terrain heights in metres.
+        ``(H, W)`` real terrain heights in metres, finite and within ``MAX_ABS_ELEVATION_M``
+        (100 km) of zero.
     max_slope_deg
         Cells steeper than this are impassable; ``None`` sets no limit (the paper had none).
     """
@@ -107,17 +116,32 @@ class Costmap:
 
     def __post_init__(self) -> None:
         cs = self.cell_size_m
-        if not isinstance(cs, int | float) or not math.isfinite(cs) or cs <= 0:
+        if (isinstance(cs, bool) or not isinstance(cs, int | float | np.integer | np.floating)
+                or not math.isfinite(cs) or cs <= 0):
             raise InputError(f"cell size must be a positive number of metres, got {cs!r}")
+        if not MIN_CELL_SIZE_M <= cs <= MAX_CELL_SIZE_M:
+            raise InputError(f"cell size {float(cs):g} m is outside [{MIN_CELL_SIZE_M:g}, {MAX_CELL_SIZE_M:g}] m")
         obstacle = np.asarray(self.obstacle)
-        elevation = np.asarray(self.elevation_m, dtype=float)
-        check_layer_shapes(obstacle.shape, elevation.shape)
+        raw_elevation = np.asarray(self.elevation_m)
+        for name, arr in (("obstacle", obstacle), ("elevation", raw_elevation)):
+            if arr.dtype.kind not in "biuf":
+                raise InputError(f"{name} must hold booleans or real numbers, got dtype {arr.dtype}")
+        check_layer_shapes(obstacle.shape, raw_elevation.shape)
+        if obstacle.dtype.kind == "f" and np.isnan(obstacle).any():
+            r, c = np.argwhere(np.isnan(obstacle))[0]
+            raise InputError(f"obstacle has {int(np.isnan(obstacle).sum())} NaN value(s), first at cell ({r}, {c})")
+        elevation = raw_elevation.astype(float)
         bad = ~np.isfinite(elevation)
         if bad.any():
             r, c = np.argwhere(bad)[0]
             raise InputError(
                 f"elevation has {int(bad.sum())} NaN or infinite value(s), first at cell ({r}, {c})"
             )
+        far = np.abs(elevation) > MAX_ABS_ELEVATION_M
+        if far.any():
+            r, c = np.argwhere(far)[0]
+            raise InputError(f"elevation {elevation[r, c]:g} m at cell ({r}, {c}) is beyond "
+                             f"+-{MAX_ABS_ELEVATION_M:g} m ({int(far.sum())} such cell(s)); heights must be metres")
         if self.max_slope_deg is not None and not (0 < self.max_slope_deg < 90):
             raise InputError(f"slope limit must lie in (0, 90) degrees, got {self.max_slope_deg}")
         obstacle = obstacle.astype(bool)

@@ -13,6 +13,38 @@ Built-in scenarios (``load_scenario(spec)``):
   (default 1 m) on 1 m cells. The solar criterion is off (the paper's runs had none) but a sun is
   set so that incidence can be measured.
 * a path to an ``.npz`` map or a ``.toml`` scenario file (see the README for their formats).
+
+Scenario files (``.toml``) take exactly one source: ``generator = "mars"`` (keys ``rows``,
+``cols``, ``cell_size_m``, ``relief_m``, ``obstacle_fraction``), ``generator = "paper-sim"``
+(``index``, ``relief_m``, ``obstacle_fraction``; its grid is fixed, so ``rows``, ``cols`` and
+``cell_size_m`` are refused), ``map = "file.npz"`` (``cell_size_m`` overrides the file's,
+``slope_limit``, ``obstacle_fraction``) or a DEM. Common keys: ``name``, ``seed``, ``start``,
+``goal``, ``gravity_mps2``, ``[sun]`` and ``[rover]``. A key that does not apply to the source is
+an error, never silently ignored.
+
+A DEM (GeoTIFF, or PDS3 ``.IMG`` as HiRISE DTMs are distributed; needs the ``dem`` extra) is
+named by ``dem = "file"`` or by a ``[dem]`` table; paths are relative to the scenario file::
+
+    dem = "DTEEC_002118_1510_003608_1510_A01.IMG"   # the whole raster at its pixel size
+
+    [dem]
+    path = "DTEEC_002118_1510_003608_1510_A01.IMG"
+    window = [12000, 3000, 400, 600]   # row0, col0, rows, cols in the file's pixels
+    cell_size_m = 4.0                  # resample (average) to square 4 m cells
+
+``window`` and ``cell_size_m`` may also be written at the top level next to ``dem = "file"``,
+not in both places. ``window`` (file pixel order: row 0 is the first line stored) must lie inside
+the raster; it is the only part read. ``cell_size_m`` defaults to the coarser pixel side (1 m x 2 m
+pixels give 2 m cells) and may not be finer than it (no upsampling). A north-up raster is flipped
+so that grid row 0 is its southern edge (see :mod:`planner.grid`); ``start``/``goal`` are cells of
+that grid. Cells with no data (the file's nodata / ``MISSING_CONSTANT``, HiRISE NULL) are unknown:
+they become obstacles, their count is logged and kept as ``Scenario.nodata_cells``, and an
+endpoint on one is refused. ``slope_limit`` (default true) and ``obstacle_fraction`` apply as for
+maps.
+
+Numbers are bounded so that every derived cost stays finite: cell sizes and heights as in
+:mod:`planner.costmap` (1 mm to 100 km cells, heights within 100 km), ``relief_m`` up to 100 km,
+and a single move may cost at most ``MAX_MOVE_ENERGY_J`` (1e12 J).
 """
 
 from __future__ import annotations
@@ -26,7 +58,7 @@ from typing import Any
 
 import numpy as np
 
-from planner.costmap import Costmap, check_grid_size
+from planner.costmap import MAX_ABS_ELEVATION_M, Costmap, check_grid_size
 from planner.errors import InputError
 from planner.grid import check_cell
 from planner.rover import EARTH_GRAVITY_MPS2, MARS_GRAVITY_MPS2, RoverParams
@@ -51,6 +83,13 @@ MARS_RELIEF_M = 34.4
 MARS_TERRAIN_SEED = 2
 DEFAULT_SUN_ELEVATION_DEG = 30.0
 
+#: Largest predicted energy of one move (driving the diagonal of a cell up the map's whole relief,
+#: or a half-turn), in joules: a bound that keeps every path's sums finite (1e12 J is 280 MWh).
+MAX_MOVE_ENERGY_J = 1e12
+
+#: Most craters the ``mars`` generator draws (one per 1000 m^2 of map).
+MAX_CRATERS = 100_000
+
 
 @dataclass(frozen=True, eq=False)
 class Scenario:
@@ -74,6 +113,8 @@ class Scenario:
         Whether the paper's algorithms use the solar layer as a criterion.
     seed
         Seed of the random obstacle layout (and terrain, where generated).
+    nodata_cells
+        Cells of a DEM with no data (unknown terrain, made obstacles); 0 for other sources.
     """
 
     name: str
@@ -85,12 +126,14 @@ class Scenario:
     gravity_mps2: float
     solar_criterion: bool
     seed: int
+    nodata_cells: int = 0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "start", self.costmap.check_endpoint("start", self.start))
         object.__setattr__(self, "goal", self.costmap.check_endpoint("goal", self.goal))
         if not (math.isfinite(self.gravity_mps2) and self.gravity_mps2 > 0):
             raise InputError(f"gravity must be a positive number, got {self.gravity_mps2}")
+        check_move_energy(self.costmap, self.rover, self.gravity_mps2)
 
     def with_endpoints(
         self, start: tuple[int, int] | None = None, goal: tuple[int, int] | None = None
@@ -100,6 +143,41 @@ class Scenario:
             self, start=start if start is not None else self.start,
             goal=goal if goal is not None else self.goal,
         )
+
+
+def check_move_energy(costmap: Costmap, rover: RoverParams, gravity_mps2: float) -> float:
+    """The largest predicted energy of one move, refused above :data:`MAX_MOVE_ENERGY_J`.
+
+    The bound covers the wheel work ``m g (crr d + dz)`` of a diagonal move climbing the map's
+    whole relief (over the drive efficiency), the braking work regenerated going down, and a
+    half-turn's ``turn_energy_j_per_rad * pi``.
+
+    Raises
+    ------
+    InputError
+        Naming the energy and the numbers it comes from.
+    """
+    d = math.sqrt(2.0) * costmap.cell_size_m
+    relief = costmap.relief_m
+    weight = rover.mass_kg * gravity_mps2
+    drive = weight * (rover.crr * d + relief) / rover.drive_efficiency
+    regen = weight * relief * rover.regen_efficiency
+    turn = rover.turn_energy_j_per_rad * math.pi
+    worst = max(drive, regen, turn)
+    if not (math.isfinite(worst) and worst <= MAX_MOVE_ENERGY_J):
+        raise InputError(
+            f"one move may cost {worst:.3g} J, above the bound of {MAX_MOVE_ENERGY_J:g} J (mass "
+            f"{rover.mass_kg:g} kg, gravity {gravity_mps2:g} m/s^2, cell {costmap.cell_size_m:g} m, "
+            f"relief {relief:g} m, turn {rover.turn_energy_j_per_rad:g} J/rad)"
+        )
+    return worst
+
+
+def _check_relief(relief_m: float) -> None:
+    if not (isinstance(relief_m, int | float) and not isinstance(relief_m, bool) and math.isfinite(relief_m)
+            and 0 < relief_m <= MAX_ABS_ELEVATION_M):
+        raise InputError(f"relief must be a positive number of metres up to {MAX_ABS_ELEVATION_M:g}, "
+                         f"got {relief_m!r}")
 
 
 def _rng(*words: int) -> np.random.Generator:
@@ -136,8 +214,7 @@ def paper_sim(
     """
     if not 0 <= index < PAPER_SIM_COUNT:
         raise InputError(f"paper-sim index must lie in 0..{PAPER_SIM_COUNT - 1}, got {index}")
-    if not relief_m > 0:
-        raise InputError(f"relief must be positive, got {relief_m}")
+    _check_relief(relief_m)
     terrain = index // 10
     layout = index % 10
     elev = paper_terrain(terrain) * relief_m
@@ -194,11 +271,14 @@ def mars(
     """
     if not (math.isfinite(cell_size_m) and cell_size_m > 0):
         raise InputError(f"cell size must be a positive number of metres, got {cell_size_m!r}")
-    if not (math.isfinite(relief_m) and relief_m > 0):
-        raise InputError(f"relief must be a positive number of metres, got {relief_m!r}")
+    _check_relief(relief_m)
     if not (math.isfinite(gravity_mps2) and gravity_mps2 > 0):
         raise InputError(f"gravity must be a positive number, got {gravity_mps2}")
     check_grid_size(*shape)
+    craters = shape[0] * shape[1] * cell_size_m**2 / 1000.0
+    if craters > MAX_CRATERS:
+        raise InputError(f"mars generator: {shape[0]}x{shape[1]} cells of {cell_size_m:g} m would need "
+                         f"{craters:.3g} craters (one per 1000 m^2), more than {MAX_CRATERS}")
     rover = rover or RoverParams.default(gravity_mps2)
     start = check_cell("start", start if start is not None else (0, 0), shape)
     goal = check_cell("goal", goal if goal is not None else (shape[0] - 1, shape[1] - 1), shape)
@@ -297,17 +377,79 @@ class _Spec:
         return dict(v)
 
 
+#: Keys that only some sources take, and the sources that take them.
+SOURCE_KEYS: dict[str, tuple[str, ...]] = {
+    "index": ("paper-sim",),
+    "rows": ("mars",),
+    "cols": ("mars",),
+    "relief_m": ("mars", "paper-sim"),
+    "cell_size_m": ("mars", "map", "dem"),
+    "slope_limit": ("map", "dem"),
+    "window": ("dem",),
+    "obstacle_fraction": ("mars", "paper-sim", "map", "dem"),
+}
+
+#: Why a key does not apply to a source, where more can be said than that.
+_SOURCE_NOTES = {
+    "paper-sim": f"its grid is fixed at {PAPER_SIM_SHAPE[0]}x{PAPER_SIM_SHAPE[1]} cells of 1 m; "
+                 "use generator 'mars' or a map for another size",
+    "mars": "it always applies the rover's slope limit",
+}
+
+
+def _dem_options(spec: _Spec) -> tuple[str, tuple[int, int, int, int] | None, float | None]:
+    """Path, window and cell size of the scenario's DEM (``dem = "file"`` or a ``[dem]`` table)."""
+    path = spec.path
+    value = spec.data["dem"]
+    if isinstance(value, str):
+        table: dict[str, Any] = {"path": value}
+    elif isinstance(value, dict):
+        table = spec.table("dem", known={"path", "window", "cell_size_m"})
+        if "path" not in table:
+            raise InputError(f"scenario file {path}: [dem] needs a 'path'")
+    else:
+        raise InputError(f"scenario file {path}: 'dem' must be a file name or a [dem] table, got {value!r}")
+    for key in ("window", "cell_size_m"):
+        if key in table and key in spec:
+            raise InputError(f"scenario file {path}: '{key}' is given both at the top level and in [dem]")
+        if key in spec:
+            table[key] = spec.data[key]
+    dem = _Spec(path, table)
+    file = dem.text("path")
+    window = table.get("window")
+    if window is not None and (not isinstance(window, list) or len(window) != 4 or not all(
+            isinstance(v, int) and not isinstance(v, bool) for v in window)):
+        raise InputError(f"scenario file {path}: 'window' must be [row0, col0, rows, cols] with four integers, "
+                         f"got {window!r}")
+    cell = dem.number("cell_size_m", math.nan)
+    return str(file), (tuple(window) if window is not None else None), (None if math.isnan(cell) else cell)
+
+
 def _load_toml(path: Path, seed: int | None, sun_override: Sun | None,
                start: tuple[int, int] | None, goal: tuple[int, int] | None) -> Scenario:
     raw = read_toml(path, "scenario file")
-    known = {"name", "map", "generator", "seed", "obstacle_fraction", "sun", "rover",
-             "gravity_mps2", "start", "goal", "relief_m", "index", "rows", "cols", "cell_size_m",
-             "slope_limit", "dem"}
+    known = {"name", "map", "generator", "seed", "sun", "rover", "gravity_mps2", "start", "goal",
+             "dem"} | set(SOURCE_KEYS)
     unknown = sorted(set(raw) - known)
     if unknown:
         raise InputError(f"scenario file {path}: unknown key(s) {', '.join(unknown)}")
     spec = _Spec(path, raw)
     gen = spec.text("generator")
+    sources = [k for k in ("generator", "map", "dem") if k in spec]
+    if len(sources) > 1:
+        raise InputError(f"scenario file {path}: give one of 'map', 'dem' or 'generator', not "
+                         f"{' and '.join(repr(k) for k in sources)}")
+    if gen is not None and gen not in ("mars", "paper-sim"):
+        raise InputError(f"scenario file {path}: unknown generator {gen!r} (mars, paper-sim)")
+    if not sources:
+        raise InputError(f"scenario file {path} names neither a 'map', a 'dem' nor a 'generator'")
+    source = gen if gen is not None else sources[0]
+    for key, takers in SOURCE_KEYS.items():
+        if key in spec and source not in takers:
+            what = f"generator '{gen}'" if gen is not None else f"a '{source}' scenario"
+            note = _SOURCE_NOTES.get(source, "") if key in ("rows", "cols", "cell_size_m", "slope_limit") else ""
+            raise InputError(f"scenario file {path}: '{key}' does not apply to {what}"
+                             + (f" ({note})" if note else ""))
     gravity = spec.number("gravity_mps2", MARS_GRAVITY_MPS2 if gen == "mars" else EARTH_GRAVITY_MPS2)
     rover_table = spec.table("rover")
     for key, value in rover_table.items():
@@ -324,8 +466,7 @@ def _load_toml(path: Path, seed: int | None, sun_override: Sun | None,
     name = spec.text("name", path.stem) or path.stem
     start = start if start is not None else spec.cell("start")
     goal = goal if goal is not None else spec.cell("goal")
-    if gen is not None and ("map" in spec or "dem" in spec):
-        raise InputError(f"scenario file {path}: give either 'map'/'dem' or 'generator', not both")
+    nodata_cells = 0
     if gen == "mars":
         sc = mars(seed=the_seed, sun=sun, rover=rover,
                   shape=(spec.integer("rows", MARS_SHAPE[0]), spec.integer("cols", MARS_SHAPE[1])),
@@ -339,19 +480,27 @@ def _load_toml(path: Path, seed: int | None, sun_override: Sun | None,
                        obstacle_fraction=spec.number("obstacle_fraction", 0.2),
                        start=start, goal=goal)
         sc = dataclasses.replace(sc, gravity_mps2=gravity)
-    elif gen is not None:
-        raise InputError(f"scenario file {path}: unknown generator {gen!r} (mars, paper-sim)")
-    elif "map" in spec or "dem" in spec:
-        if "dem" in spec:
-            elev, cell = load_dem(path.parent / str(spec.text("dem")))
-            data: dict[str, Any] = {"occupancy": np.zeros(elev.shape, dtype=bool), "elevation": elev,
-                                    "cell_size_m": cell}
+    else:
+        if source == "dem":
+            file, window, cell = _dem_options(spec)
+            dem = load_dem(path.parent / file, window=window, cell_size_m=cell)
+            data: dict[str, Any] = {"occupancy": dem.nodata.copy(), "elevation": dem.elevation_m,
+                                    "cell_size_m": dem.cell_size_m}
+            nodata_cells = dem.nodata_cells
+            cell_size = dem.cell_size_m
         else:
             data = load_npz(path.parent / str(spec.text("map")))
+            cell_size = spec.number("cell_size_m", float(data.get("cell_size_m", 1.0)))
         occ = np.asarray(data["occupancy"]).astype(bool)
         rows, cols = occ.shape
         start = start if start is not None else data.get("start", (0, 0))
         goal = goal if goal is not None else data.get("goal", (rows - 1, cols - 1))
+        if source == "dem":
+            for label, cell_rc in (("start", start), ("goal", goal)):
+                r, c = check_cell(label, cell_rc, occ.shape)
+                if dem.nodata[r, c]:
+                    raise InputError(f"scenario file {path}: {label} ({r}, {c}) is on a DEM cell with no data; "
+                                     f"give a '{label}' on known terrain")
         if "obstacle_fraction" in spec:
             check_cell("start", start, occ.shape)
             check_cell("goal", goal, occ.shape)
@@ -359,14 +508,11 @@ def _load_toml(path: Path, seed: int | None, sun_override: Sun | None,
                                      _rng(the_seed, 17), start, goal, passable=~occ)
             data["occupancy"] = occ | extra
         sc = from_arrays(
-            name, data["occupancy"], data["elevation"],
-            spec.number("cell_size_m", float(data.get("cell_size_m", 1.0))),
+            name, data["occupancy"], data["elevation"], cell_size,
             start=start, goal=goal, rover=rover, sun=sun, gravity_mps2=gravity,
             slope_limit=spec.flag("slope_limit", True), seed=the_seed,
         )
-    else:
-        raise InputError(f"scenario file {path} names neither a 'map', a 'dem' nor a 'generator'")
-    return dataclasses.replace(sc, name=name)
+    return dataclasses.replace(sc, name=name, nodata_cells=nodata_cells)
 
 
 def load_scenario(
