@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import logging
 import math
+import warnings
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -418,8 +419,11 @@ def load_dem(
     if not path.is_file():
         raise InputError(f"{where} does not exist")
     try:
-        with rasterio.Env(CPL_LOG="/dev/null"), rasterio.open(path) as src:
-            return _read_dem(src, where, window, cell_size_m, Window, MaskFlags)
+        with warnings.catch_warnings():
+            # an identity transform is refused below with a message; rasterio's warning would repeat it
+            warnings.simplefilter("ignore", rasterio.errors.NotGeoreferencedWarning)
+            with rasterio.open(path) as src:
+                return _read_dem(src, where, window, cell_size_m, Window, MaskFlags)
     except InputError:
         raise
     except MemoryError:
