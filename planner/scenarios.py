@@ -58,7 +58,13 @@ from typing import Any
 
 import numpy as np
 
-from planner.costmap import MAX_ABS_ELEVATION_M, Costmap, check_grid_size
+from planner.costmap import (
+    MAX_ABS_ELEVATION_M,
+    MAX_CELL_SIZE_M,
+    MIN_CELL_SIZE_M,
+    Costmap,
+    check_grid_size,
+)
 from planner.errors import InputError
 from planner.grid import check_cell
 from planner.rover import EARTH_GRAVITY_MPS2, MARS_GRAVITY_MPS2, RoverParams
@@ -271,6 +277,8 @@ def mars(
     """
     if not (math.isfinite(cell_size_m) and cell_size_m > 0):
         raise InputError(f"cell size must be a positive number of metres, got {cell_size_m!r}")
+    if not MIN_CELL_SIZE_M <= cell_size_m <= MAX_CELL_SIZE_M:
+        raise InputError(f"cell size {cell_size_m:g} m is outside [{MIN_CELL_SIZE_M:g}, {MAX_CELL_SIZE_M:g}] m")
     _check_relief(relief_m)
     if not (math.isfinite(gravity_mps2) and gravity_mps2 > 0):
         raise InputError(f"gravity must be a positive number, got {gravity_mps2}")
