@@ -219,7 +219,7 @@ def _whole_numbers(where: str, key: str, arr: np.ndarray) -> np.ndarray:
     bad = ~np.isfinite(arr) | (arr != np.trunc(np.where(np.isfinite(arr), arr, 0)))
     if bad.any():
         first = tuple(int(i) for i in np.argwhere(bad)[0])
-        raise InputError(f"{where}: '{key}' must hold whole numbers, got {arr[first]!r} at index {first} "
+        raise InputError(f"{where}: '{key}' must hold whole numbers, got {arr[first].item()!r} at index {first} "
                          f"({int(bad.sum())} such value(s))")
     if np.abs(arr).max(initial=0) > 2**62:
         raise InputError(f"{where}: '{key}' holds a value too large for a grid index")
@@ -283,7 +283,8 @@ def load_npz(path: Path) -> dict[str, object]:
     if "cell_size_m" in raw:
         cs = float(raw["cell_size_m"].reshape(()))
         if not (math.isfinite(cs) and cs > 0):
-            raise InputError(f"{where}: 'cell_size_m' must be a positive number of metres, got {cs!r}")
+            raise InputError(f"{where}: cell size must be a positive number of metres, got {cs!r} "
+                             "(member 'cell_size_m')")
         out["cell_size_m"] = cs
     for key in ("start", "goal"):
         if key in raw:

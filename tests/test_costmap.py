@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from planner.costmap import Costmap, check_grid_size
+from planner.costmap import MAX_ABS_ELEVATION_M, MAX_CELL_SIZE_M, Costmap, check_grid_size
 from planner.errors import InputError
 
 
@@ -58,3 +58,19 @@ def test_endpoint_checks() -> None:
         cm.check_endpoint("start", (0, 2))
     with pytest.raises(InputError, match="outside the 3x3 grid"):
         cm.check_endpoint("goal", (3, 0))
+
+
+@pytest.mark.parametrize(("cell", "elev", "message"), [
+    (1e307, 0.0, "cell size 1e+307 m is outside [0.001, 100000] m"),
+    (1e-4, 0.0, "cell size 0.0001 m is outside"),
+    (1.0, 1.7e308, "elevation 1.7e+308 m at cell (1, 2) is beyond +-100000 m (1 such cell(s))"),
+    (1.0, -2e5, "elevation -200000 m at cell (1, 2) is beyond"),
+])
+def test_bounds_keep_derived_values_finite(cell: float, elev: float, message: str) -> None:
+    e = np.zeros((3, 4))
+    e[1, 2] = elev
+    with pytest.raises(InputError) as err:
+        Costmap(cell, np.zeros((3, 4), dtype=bool), e)
+    assert message in str(err.value)
+    edge = Costmap(MAX_CELL_SIZE_M, np.zeros((3, 4), dtype=bool), np.full((3, 4), MAX_ABS_ELEVATION_M))
+    assert np.isfinite(edge.normal).all() and np.isfinite(edge.slope_deg).all()
