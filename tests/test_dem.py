@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from planner.dem import load_dem
 from planner.errors import InputError
 from planner.scenarios import load_scenario
-from planner.terrain import load_dem
 
 rasterio = pytest.importorskip("rasterio")
 from affine import Affine  # noqa: E402
@@ -109,7 +109,7 @@ def test_geotiff_nodata_and_non_square_pixels(tmp_path: Path, caplog: pytest.Log
     elev, hole = ridge_with_holes()
     elev[hole] = -9999.0
     tif = write_geotiff(tmp_path / "dem.tif", elev, px=1.0, py=2.0)
-    with caplog.at_level(logging.WARNING, logger="planner.terrain"):
+    with caplog.at_level(logging.WARNING, logger="planner.dem"):
         dem = load_dem(tif)
     # 1 m x 2 m pixels -> square 2 m cells by averaging pairs of columns: 12 x 8 cells
     assert dem.cell_size_m == 2.0 and dem.pixel_size_m == (1.0, 2.0)
