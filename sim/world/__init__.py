@@ -1,0 +1,1 @@
+"""Ground-truth worlds (what the rover drives, not what the orbital map shows) and onboard sensing."""

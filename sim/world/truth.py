@@ -1,0 +1,689 @@
+"""The ground truth the rover drives on, which is not the orbital map the planner gets.
+
+Model ``rough`` (see DESIGN.md section 8): the orbital map's elevation is interpolated onto a fine
+vertex grid, then three hidden parts are added, each drawn from its own child of one
+``numpy.random.SeedSequence(seed)`` (spawned in the order DEM error, roughness, rocks):
+
+* **DEM error** -- a stationary Gaussian random field with *Gaussian* covariance
+  ``C(r) = sigma^2 exp(-r^2 / L^2)`` (``L = dem_error_corr_m``; the autocorrelation is ``e^-1``
+  at lag ``L``), made by filtering white noise in the Fourier domain with
+  ``exp(-(2 pi f)^2 L^2 / 8)`` (the square root of the field's spectrum) on a grid padded by
+  ``3 L`` (no wrap-around), then de-meaned and rescaled to exactly ``dem_error_rms_m``. A Gaussian
+  kernel gives a smooth (infinitely differentiable) error, as HiRISE DTM errors are.
+* **Roughness** -- a fractal surface with amplitude spectrum ``(f^2 + f0^2)^(-(H + 1) / 2)``
+  (Hurst ``H = roughness_hurst``, power law above ``f0 = 1 / roughness_wavelength_m``, flat below:
+  the map and its error already carry the long wavelengths), de-meaned and rescaled to exactly
+  ``roughness_rms_m``.
+* **Rocks** -- Golombek & Rapp (1997): cumulative fractional area of rocks of diameter ``>= D``
+  ``F_k(D) = k exp(-q(k) D)``, ``q(k) = 1.79 + 0.152 / k``. The number of rocks per square metre
+  with diameters in ``[D, D + dD]`` is ``(-dF/dD) / (pi D^2 / 4) dD``; diameters in
+  ``[min_rock_diameter_m, max_rock_diameter_m]`` (the largest rock the map would not show,
+  default one cell) are drawn by inverse-transform sampling of that number density (its
+  cumulative integral is exact, via the exponential integral ``E1``), their count is Poisson with
+  mean density x free area. Rock height above the ground is ``0.5 D`` (``rock_height_ratio``).
+  Centres are uniform over free cells (largest rocks placed first); a rock whose footprint would
+  overlap a map rock (obstacle cell), the start or goal cell, the map's edge or an earlier rock
+  is redrawn up to ``PLACEMENT_TRIES`` times, then dropped (``GroundTruth.rocks_dropped``).
+
+Rock primitive (what the scene should build and what :mod:`sim.world.sensing` ray-casts): an
+**ellipsoid** with semi-axes ``(D/2, D/2, height)`` centred on the ground surface at the rock's
+``(x, y)``: its upper half stands ``height`` above the ground and its lower half is buried, so the
+rock's footprint on level ground is the disc of diameter ``D`` (``buried_m = height``).
+
+Drivable step limit: ``min(wheel radius, chassis clearance)`` where the chassis clearance is the
+wheel radius plus the height of the chassis's underside above the axles in ``models/rover.xml``
+(0.1 + 0.0 m), so ``min(0.1, 0.1) = 0.1`` m for the default rover: a wheel cannot climb a step
+taller than its radius, and a rock taller than the clearance strikes the belly between the wheels.
+Rocks taller than the limit are hazards, the others are drivable.
+
+Model ``map``: the ground is the orbital map itself (interpolated), with no error, roughness or
+hidden rocks -- the world the simulator built before this module.
+
+Fine grid layout: ``upsample = ceil(cell_size_m / vertex_spacing_m)`` vertices per cell edge,
+``(upsample H + 1) x (upsample W + 1)`` vertices on cell corners (and, for an even ``upsample``,
+cell centres), vertex ``[i, j]`` at ``x = j * spacing_m``, ``y = i * spacing_m`` (row 0 = south,
+the costmap's and MuJoCo's heightfield row order; see :mod:`planner.grid`). It is the same layout
+as ``sim.scene.hfield_vertices(elevation, s, upsample)``, so ``height_m`` can be a heightfield.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+import numba
+import numpy as np
+from scipy import special
+
+from planner.errors import InputError
+from planner.grid import cell_to_world, check_cell
+from planner.rover import RoverParams
+from planner.scenarios import Scenario
+
+#: The rover model whose chassis clearance bounds the drivable step.
+ROVER_XML = Path(__file__).resolve().parents[2] / "models" / "rover.xml"
+#: Positions tried for one rock before it is dropped.
+PLACEMENT_TRIES = 32
+#: Points of the tabulated cumulative number density used for inverse-transform sampling.
+_CDF_POINTS = 4097
+MODELS = ("map", "rough")
+HAZARD = "hazard"
+DRIVABLE = "drivable"
+
+
+def golombek_q(k: float) -> float:
+    """Golombek & Rapp (1997) exponent ``q(k) = 1.79 + 0.152 / k`` (1/m)."""
+    return 1.79 + 0.152 / k
+
+
+def cumulative_area_fraction(k: float, diameter_m: np.ndarray | float) -> np.ndarray | float:
+    """``F_k(D) = k exp(-q(k) D)``: fraction of the ground covered by rocks of diameter ``>= D``."""
+    if k <= 0:
+        return np.zeros_like(np.asarray(diameter_m, dtype=float)) if np.ndim(diameter_m) else 0.0
+    return k * np.exp(-golombek_q(k) * np.asarray(diameter_m, dtype=float))
+
+
+def _count_antiderivative(q: float, d: np.ndarray) -> np.ndarray:
+    """Antiderivative of ``exp(-q D) / D^2``: ``-exp(-q D) / D + q E1(q D)``."""
+    d = np.asarray(d, dtype=float)
+    return -np.exp(-q * d) / d + q * special.exp1(q * d)
+
+
+def rock_number_density(k: float, dmin_m: float, dmax_m: float) -> float:
+    """Rocks per square metre with diameters in ``[dmin_m, dmax_m]``.
+
+    ``integral (-dF/dD) / (pi D^2 / 4) dD = (4 k q / pi) integral exp(-q D) / D^2 dD``.
+    """
+    if k <= 0 or dmax_m <= dmin_m:
+        return 0.0
+    q = golombek_q(k)
+    a = _count_antiderivative(q, np.array([dmin_m, dmax_m]))
+    return float(4.0 * k * q / math.pi * (a[1] - a[0]))
+
+
+def sample_rock_diameters(
+    rng: np.random.Generator, k: float, dmin_m: float, dmax_m: float, area_m2: float
+) -> np.ndarray:
+    """Diameters of the rocks on ``area_m2`` of ground (Poisson count, inverse-transform sizes).
+
+    Returns
+    -------
+    numpy.ndarray
+        Diameters in metres, sorted largest first.
+    """
+    lam = rock_number_density(k, dmin_m, dmax_m) * area_m2
+    if lam <= 0:
+        return np.zeros(0)
+    n = int(rng.poisson(lam))
+    grid = np.geomspace(dmin_m, dmax_m, _CDF_POINTS)
+    cdf = _count_antiderivative(golombek_q(k), grid)
+    cdf = (cdf - cdf[0]) / (cdf[-1] - cdf[0])
+    d = np.interp(rng.random(n), cdf, grid)
+    return np.sort(d)[::-1].copy()
+
+
+def rover_chassis_clearance_m(rover: RoverParams, model_path: Path | str | None = None) -> float:
+    """Ground clearance of the chassis: wheel radius + (chassis underside - axle height).
+
+    Read from the rover MJCF: the geom named ``chassis`` (``pos[2] - size[2]``, in the rover body
+    frame) and the suspension carriers' ``pos[2]`` (the axles; the wheels sit at their carrier's
+    origin).
+    """
+    path = Path(model_path) if model_path is not None else ROVER_XML
+    try:
+        root = ET.parse(path).getroot()
+    except (OSError, ET.ParseError) as exc:
+        raise InputError(f"rover model {path} cannot be read: {exc}") from None
+    chassis = root.find(".//geom[@name='chassis']")
+    carrier = root.find(".//body[@childclass='suspension']")
+    if chassis is None or carrier is None:
+        raise InputError(f"rover model {path} has no 'chassis' geom or suspension carrier body")
+    pos = [float(v) for v in chassis.get("pos", "0 0 0").split()]
+    size = [float(v) for v in chassis.get("size", "0 0 0").split()]
+    axle_z = float(carrier.get("pos", "0 0 0").split()[2])
+    return rover.wheel_radius_m + (pos[2] - size[2]) - axle_z
+
+
+def drivable_step_limit_m(rover: RoverParams, model_path: Path | str | None = None) -> float:
+    """Tallest step the rover drives over: ``min(wheel radius, chassis clearance)`` (0.1 m)."""
+    return min(rover.wheel_radius_m, rover_chassis_clearance_m(rover, model_path))
+
+
+@dataclass(frozen=True)
+class WorldParams:
+    """How the ground truth departs from the orbital map.
+
+    Attributes
+    ----------
+    model
+        ``"rough"`` (error + roughness + hidden rocks) or ``"map"`` (the map is the world).
+    dem_error_rms_m
+        RMS of the orbital DEM's vertical error.
+    dem_error_corr_m
+        Correlation length ``L`` of that error (Gaussian covariance ``exp(-r^2 / L^2)``).
+    roughness_rms_m
+        RMS of the fractal small-scale roughness.
+    vertex_spacing_m
+        Largest allowed spacing of the fine height grid (``<= 0.25`` m); the actual spacing
+        divides the cell size.
+    rock_k
+        Golombek-Rapp rock abundance ``k`` in ``[0, 0.3]`` (0: no hidden rocks).
+    min_rock_diameter_m
+        Smallest rock drawn.
+    max_rock_diameter_m
+        Largest hidden rock; ``None`` = one cell (larger rocks would be on the map).
+    rock_height_ratio
+        Rock height above the ground / diameter.
+    roughness_hurst
+        Hurst exponent of the roughness spectrum, in (0, 1].
+    roughness_wavelength_m
+        Wavelength above which the roughness spectrum is flat.
+    """
+
+    model: str = "rough"
+    dem_error_rms_m: float = 0.25
+    dem_error_corr_m: float = 5.0
+    roughness_rms_m: float = 0.02
+    vertex_spacing_m: float = 0.25
+    rock_k: float = 0.05
+    min_rock_diameter_m: float = 0.1
+    max_rock_diameter_m: float | None = None
+    rock_height_ratio: float = 0.5
+    roughness_hurst: float = 0.8
+    roughness_wavelength_m: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.model not in MODELS:
+            raise InputError(f"world model must be one of {', '.join(MODELS)}, got {self.model!r}")
+        for f in fields(self):
+            if f.name == "model":
+                continue
+            v = getattr(self, f.name)
+            if v is None and f.name == "max_rock_diameter_m":
+                continue
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise InputError(f"world parameter {f.name} must be a finite number, got {v!r}")
+        for name in ("dem_error_rms_m", "roughness_rms_m"):
+            if getattr(self, name) < 0:
+                raise InputError(f"world parameter {name} must be >= 0, got {getattr(self, name)}")
+        for name in ("dem_error_corr_m", "min_rock_diameter_m", "rock_height_ratio", "roughness_wavelength_m"):
+            if getattr(self, name) <= 0:
+                raise InputError(f"world parameter {name} must be positive, got {getattr(self, name)}")
+        if not 0 < self.vertex_spacing_m <= 0.25:
+            raise InputError(f"world parameter vertex_spacing_m must lie in (0, 0.25], got {self.vertex_spacing_m}")
+        if not 0 <= self.rock_k <= 0.3:
+            raise InputError(f"world parameter rock_k must lie in [0, 0.3], got {self.rock_k}")
+        if self.max_rock_diameter_m is not None and self.max_rock_diameter_m <= self.min_rock_diameter_m:
+            raise InputError(
+                f"world parameter max_rock_diameter_m ({self.max_rock_diameter_m}) must exceed "
+                f"min_rock_diameter_m ({self.min_rock_diameter_m})"
+            )
+        if not 0 < self.roughness_hurst <= 1:
+            raise InputError(f"world parameter roughness_hurst must lie in (0, 1], got {self.roughness_hurst}")
+
+    @classmethod
+    def mars(cls, **overrides: object) -> WorldParams:
+        """HiRISE-like: DEM error 0.25 m RMS correlated over 5 m, 2 cm roughness, k = 0.05."""
+        return cls(**{"model": "rough", "dem_error_rms_m": 0.25, "dem_error_corr_m": 5.0,
+                      "roughness_rms_m": 0.02, "rock_k": 0.05, **overrides})
+
+    @classmethod
+    def paper_sim(cls, **overrides: object) -> WorldParams:
+        """Scaled to paper-sim's 1 m relief on 20x18 m: error 0.05 m over 3 m, 1 cm roughness."""
+        return cls(**{"model": "rough", "dem_error_rms_m": 0.05, "dem_error_corr_m": 3.0,
+                      "roughness_rms_m": 0.01, "rock_k": 0.05, **overrides})
+
+    @classmethod
+    def for_scenario(cls, scenario: Scenario, **overrides: object) -> WorldParams:
+        """``paper_sim`` defaults for a ``paper-sim:K`` scenario, ``mars`` for anything else."""
+        if scenario.name.startswith("paper-sim"):
+            return cls.paper_sim(**overrides)
+        return cls.mars(**overrides)
+
+
+@dataclass(frozen=True, eq=False)
+class Rocks:
+    """Hidden rocks (arrays of equal length, largest first).
+
+    Attributes
+    ----------
+    x_m, y_m
+        Centre in the world frame.
+    z_m
+        Centre of the ellipsoid = ground height at ``(x, y)``.
+    diameter_m
+        Footprint diameter ``D`` (horizontal semi-axes ``D/2``).
+    height_m
+        Height above the ground (vertical semi-axis).
+    buried_m
+        Depth of the rock's bottom below the ground (= ``height_m``: the lower half is buried).
+    hazard
+        Taller than the drivable step limit.
+    """
+
+    x_m: np.ndarray
+    y_m: np.ndarray
+    z_m: np.ndarray
+    diameter_m: np.ndarray
+    height_m: np.ndarray
+    buried_m: np.ndarray
+    hazard: np.ndarray
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            getattr(self, f.name).setflags(write=False)
+
+    def __len__(self) -> int:
+        return int(self.x_m.shape[0])
+
+    @property
+    def kind(self) -> np.ndarray:
+        """``"hazard"`` or ``"drivable"`` per rock."""
+        return np.where(self.hazard, HAZARD, DRIVABLE)
+
+    @property
+    def semi_axes_m(self) -> np.ndarray:
+        """``(n, 3)`` ellipsoid semi-axes ``(D/2, D/2, height)``."""
+        return np.stack([self.diameter_m / 2, self.diameter_m / 2, self.height_m], axis=-1)
+
+    def as_array(self) -> np.ndarray:
+        """``(n, 6)`` array of ``x_m, y_m, z_m, diameter_m, height_m, buried_m``."""
+        return np.stack([self.x_m, self.y_m, self.z_m, self.diameter_m, self.height_m, self.buried_m], axis=-1)
+
+
+@dataclass(frozen=True, eq=False)
+class GroundTruth:
+    """The world of one episode (see the module docstring).
+
+    Attributes
+    ----------
+    params, seed
+        How it was drawn.
+    shape, cell_size_m
+        The planner's grid ``(rows, cols)`` and cell size.
+    upsample, spacing_m
+        Fine vertices per cell edge and their spacing (``cell_size_m / upsample``).
+    height_m
+        ``(upsample*rows + 1, upsample*cols + 1)`` ground heights (no rocks), row 0 south.
+    orbital_m, dem_error_m, roughness_m
+        The three parts of ``height_m`` on the same grid (``height_m = orbital + error + rough``).
+    rocks
+        Hidden rocks.
+    obstacle
+        The orbital map's rocks (cells); they stay where the map says.
+    start, goal
+        Cells kept free of hidden rocks.
+    step_limit_m
+        Drivable step limit ``min(wheel radius, chassis clearance)``.
+    rocks_dropped
+        Rocks drawn that found no place (see the module docstring).
+    free_area_m2
+        Area of the cells rocks may be centred in (not an obstacle, start or goal).
+    """
+
+    params: WorldParams
+    seed: int
+    shape: tuple[int, int]
+    cell_size_m: float
+    upsample: int
+    spacing_m: float
+    height_m: np.ndarray
+    orbital_m: np.ndarray
+    dem_error_m: np.ndarray
+    roughness_m: np.ndarray
+    rocks: Rocks
+    obstacle: np.ndarray
+    start: tuple[int, int]
+    goal: tuple[int, int]
+    step_limit_m: float
+    rocks_dropped: int
+    free_area_m2: float
+
+    def __post_init__(self) -> None:
+        for name in ("height_m", "orbital_m", "dem_error_m", "roughness_m", "obstacle"):
+            getattr(self, name).setflags(write=False)
+
+    @property
+    def map_rock_cells(self) -> np.ndarray:
+        """``(n, 2)`` cells ``(row, col)`` holding the orbital map's rocks."""
+        return np.argwhere(self.obstacle)
+
+    @property
+    def size_m(self) -> tuple[float, float]:
+        """Extent ``(x, y)`` of the map in metres."""
+        return (self.shape[1] * self.cell_size_m, self.shape[0] * self.cell_size_m)
+
+    def height_at(self, xy: np.ndarray, method: str = "bilinear") -> np.ndarray:
+        """Ground height (no rocks) at world points ``(..., 2)``, edges clamped.
+
+        ``method="bilinear"`` interpolates the fine grid bilinearly; ``"triangles"`` uses MuJoCo's
+        heightfield triangles (each square split along its diagonal from vertex ``[i, j]`` to
+        ``[i+1, j+1]``), the surface the physics collides with and the sensor ray-casts.
+        """
+        if method not in ("bilinear", "triangles"):
+            raise InputError(f"height interpolation must be 'bilinear' or 'triangles', got {method!r}")
+        xy = np.asarray(xy, dtype=float)
+        flat = xy.reshape(-1, 2)
+        out = _height_at_many(self.height_m, self.spacing_m, flat[:, 0].copy(), flat[:, 1].copy(),
+                              method == "triangles")
+        return out.reshape(xy.shape[:-1])
+
+
+@numba.njit(cache=True, inline="always")
+def _height(z: np.ndarray, sp: float, x: float, y: float, triangles: bool) -> float:
+    nr, nc = z.shape
+    u = min(max(x / sp, 0.0), nc - 1.0)
+    v = min(max(y / sp, 0.0), nr - 1.0)
+    j = min(int(u), nc - 2)
+    i = min(int(v), nr - 2)
+    fu = u - j
+    fv = v - i
+    z00 = z[i, j]
+    z01 = z[i, j + 1]
+    z10 = z[i + 1, j]
+    z11 = z[i + 1, j + 1]
+    if triangles:
+        if fu >= fv:
+            return z00 + fu * (z01 - z00) + fv * (z11 - z01)
+        return z00 + fv * (z10 - z00) + fu * (z11 - z10)
+    return (z00 * (1 - fu) + z01 * fu) * (1 - fv) + (z10 * (1 - fu) + z11 * fu) * fv
+
+
+@numba.njit(cache=True)
+def _height_at_many(z: np.ndarray, sp: float, x: np.ndarray, y: np.ndarray, triangles: bool) -> np.ndarray:
+    out = np.empty(x.shape[0])
+    for n in range(x.shape[0]):
+        out[n] = _height(z, sp, x[n], y[n], triangles)
+    return out
+
+
+def orbital_vertices(elevation_m: np.ndarray, cell_size_m: float, upsample: int) -> np.ndarray:
+    """Cell-centred elevation interpolated bilinearly (edges clamped) onto the fine vertices.
+
+    The same surface as ``sim.scene.hfield_vertices`` (a test checks it): a vertex on a cell
+    centre carries that cell's elevation exactly.
+    """
+    elevation_m = np.asarray(elevation_m, dtype=float)
+    h, w = elevation_m.shape
+    # Vertex j sits at x = j * s / u; cell-centre coordinate u_c = x / s - 0.5 (see planner.grid).
+    cu = np.clip(np.arange(upsample * w + 1) / upsample - 0.5, 0.0, w - 1.0)
+    cv = np.clip(np.arange(upsample * h + 1) / upsample - 0.5, 0.0, h - 1.0)
+    j0 = np.minimum(np.floor(cu).astype(np.int64), max(w - 2, 0))
+    i0 = np.minimum(np.floor(cv).astype(np.int64), max(h - 2, 0))
+    fu = cu - j0
+    fv = cv - i0
+    j1 = np.minimum(j0 + 1, w - 1)
+    i1 = np.minimum(i0 + 1, h - 1)
+    e = elevation_m
+    top = e[np.ix_(i0, j0)] * (1 - fu) + e[np.ix_(i0, j1)] * fu
+    bot = e[np.ix_(i1, j0)] * (1 - fu) + e[np.ix_(i1, j1)] * fu
+    return top * (1 - fv)[:, None] + bot * fv[:, None]
+
+
+def _rescale(field: np.ndarray, rms: float) -> np.ndarray:
+    field = field - field.mean()
+    now = math.sqrt(float(np.mean(field**2)))
+    return field * (rms / now) if now > 0 else field
+
+
+def _filtered_noise(rng: np.random.Generator, shape: tuple[int, int], spacing_m: float, pad: int,
+                    amplitude: object) -> np.ndarray:
+    """White noise on a grid padded by ``pad`` vertices, filtered by ``amplitude(f)`` (f in 1/m)."""
+    nr, nc = shape[0] + 2 * pad, shape[1] + 2 * pad
+    noise = rng.standard_normal((nr, nc))
+    fy = np.fft.fftfreq(nr, d=spacing_m)[:, None]
+    fx = np.fft.rfftfreq(nc, d=spacing_m)[None, :]
+    amp = amplitude(np.hypot(fx, fy))  # type: ignore[operator]
+    field = np.fft.irfft2(np.fft.rfft2(noise) * amp, s=(nr, nc))
+    return field[pad : pad + shape[0], pad : pad + shape[1]]
+
+
+def dem_error_field(rng: np.random.Generator, shape: tuple[int, int], spacing_m: float,
+                    rms_m: float, corr_m: float) -> np.ndarray:
+    """Smooth Gaussian random field with covariance ``rms^2 exp(-r^2 / corr^2)`` (exact RMS)."""
+    if rms_m == 0:
+        return np.zeros(shape)
+    pad = int(math.ceil(3 * corr_m / spacing_m))
+    field = _filtered_noise(rng, shape, spacing_m, pad,
+                            lambda f: np.exp(-((2 * math.pi * f) ** 2) * corr_m**2 / 8.0))
+    return _rescale(field, rms_m)
+
+
+def roughness_field(rng: np.random.Generator, shape: tuple[int, int], spacing_m: float, rms_m: float,
+                    hurst: float, wavelength_m: float) -> np.ndarray:
+    """Fractal surface, amplitude ``(f^2 + f0^2)^(-(H+1)/2)``, ``f0 = 1 / wavelength`` (exact RMS)."""
+    if rms_m == 0:
+        return np.zeros(shape)
+    pad = int(math.ceil(2 * wavelength_m / spacing_m))
+    f0 = 1.0 / wavelength_m
+    field = _filtered_noise(rng, shape, spacing_m, pad, lambda f: (f**2 + f0**2) ** (-(hurst + 1.0) / 2.0))
+    return _rescale(field, rms_m)
+
+
+@numba.njit(cache=True)
+def _footprint_hits(forbidden: np.ndarray, s: float, x: float, y: float, r: float) -> bool:
+    """Whether a disc overlaps a forbidden cell or leaves the grid."""
+    h, w = forbidden.shape
+    if x - r < 0 or y - r < 0 or x + r > w * s or y + r > h * s:
+        return True
+    c0 = int(math.floor((x - r) / s))
+    c1 = min(int(math.floor((x + r) / s)), w - 1)
+    r0 = int(math.floor((y - r) / s))
+    r1 = min(int(math.floor((y + r) / s)), h - 1)
+    for row in range(r0, r1 + 1):
+        for col in range(c0, c1 + 1):
+            if not forbidden[row, col]:
+                continue
+            dx = max(col * s - x, 0.0, x - (col + 1) * s)
+            dy = max(row * s - y, 0.0, y - (row + 1) * s)
+            if dx * dx + dy * dy < r * r:
+                return True
+    return False
+
+
+@numba.njit(cache=True)
+def _place_rocks(forbidden: np.ndarray, s: float, diam: np.ndarray, cand: np.ndarray,
+                 bucket_m: float) -> np.ndarray:
+    """Index of the accepted candidate of each rock (``-1``: dropped); rocks are largest first."""
+    h, w = forbidden.shape
+    n, tries = cand.shape[0], cand.shape[1]
+    nbx = int(math.ceil(w * s / bucket_m)) + 1
+    nby = int(math.ceil(h * s / bucket_m)) + 1
+    head = np.full(nbx * nby, -1, dtype=np.int64)
+    nxt = np.full(n, -1, dtype=np.int64)
+    px = np.empty(n)
+    py = np.empty(n)
+    chosen = np.full(n, -1, dtype=np.int64)
+    for i in range(n):
+        r = diam[i] / 2
+        for t in range(tries):
+            x = cand[i, t, 0]
+            y = cand[i, t, 1]
+            if _footprint_hits(forbidden, s, x, y, r):
+                continue
+            bx = int(x / bucket_m)
+            by = int(y / bucket_m)
+            clash = False
+            for ey in range(max(by - 1, 0), min(by + 2, nby)):
+                for ex in range(max(bx - 1, 0), min(bx + 2, nbx)):
+                    j = head[ey * nbx + ex]
+                    while j >= 0 and not clash:
+                        rr = r + diam[j] / 2
+                        if (px[j] - x) ** 2 + (py[j] - y) ** 2 < rr * rr:
+                            clash = True
+                        j = nxt[j]
+            if clash:
+                continue
+            chosen[i] = t
+            px[i] = x
+            py[i] = y
+            b = by * nbx + bx
+            nxt[i] = head[b]
+            head[b] = i
+            break
+    return chosen
+
+
+def _seed_sequence(seed: int) -> np.random.SeedSequence:
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise InputError(f"world seed must be a non-negative integer, got {seed!r}")
+    return np.random.SeedSequence(int(seed))
+
+
+def build_ground_truth(
+    scenario: Scenario, params: WorldParams | None = None, seed: int = 0,
+    start: tuple[int, int] | None = None, goal: tuple[int, int] | None = None,
+) -> GroundTruth:
+    """Draw the ground truth of a scenario.
+
+    Parameters
+    ----------
+    scenario
+        Gives the orbital map (elevation, obstacles, cell size) and the rover.
+    params
+        World parameters (default ``WorldParams.for_scenario(scenario)``).
+    seed
+        One seed for all three hidden parts: the same seed gives bit-identical arrays.
+    start, goal
+        Cells kept free of hidden rocks (default: the scenario's).
+
+    Raises
+    ------
+    InputError
+        For a negative seed or an endpoint outside the map.
+    """
+    params = params if params is not None else WorldParams.for_scenario(scenario)
+    ss_dem, ss_rough, ss_rocks = _seed_sequence(seed).spawn(3)
+    cm = scenario.costmap
+    shape = cm.shape
+    start = check_cell("start", start if start is not None else scenario.start, shape)
+    goal = check_cell("goal", goal if goal is not None else scenario.goal, shape)
+    s = cm.cell_size_m
+    up = max(1, int(math.ceil(s / params.vertex_spacing_m - 1e-9)))
+    sp = s / up
+    orbital = orbital_vertices(cm.elevation_m, s, up)
+    vshape = orbital.shape
+    rough_model = params.model == "rough"
+    if rough_model:
+        err = dem_error_field(np.random.default_rng(ss_dem), vshape, sp, params.dem_error_rms_m,
+                              params.dem_error_corr_m)
+        rgh = roughness_field(np.random.default_rng(ss_rough), vshape, sp, params.roughness_rms_m,
+                              params.roughness_hurst, params.roughness_wavelength_m)
+    else:
+        err = np.zeros(vshape)
+        rgh = np.zeros(vshape)
+    height = orbital + err + rgh
+    forbidden = np.array(cm.obstacle, dtype=bool)
+    forbidden[start] = True
+    forbidden[goal] = True
+    free_cells = np.argwhere(~forbidden)
+    free_area = float(len(free_cells)) * s * s
+    limit = drivable_step_limit_m(scenario.rover)
+    dmax = params.max_rock_diameter_m if params.max_rock_diameter_m is not None else s
+    diam = np.zeros(0)
+    dropped = 0
+    xy = np.zeros((0, 2))
+    if rough_model and params.rock_k > 0 and len(free_cells) and dmax > params.min_rock_diameter_m:
+        rng = np.random.default_rng(ss_rocks)
+        diam = sample_rock_diameters(rng, params.rock_k, params.min_rock_diameter_m, dmax, free_area)
+        n = len(diam)
+        pick = rng.integers(0, len(free_cells), size=(n, PLACEMENT_TRIES))
+        cand = (cell_to_world(free_cells[pick], s) + (rng.random((n, PLACEMENT_TRIES, 2)) - 0.5) * s)
+        chosen = _place_rocks(forbidden, s, diam, np.ascontiguousarray(cand), float(max(dmax, s)))
+        ok = chosen >= 0
+        dropped = int((~ok).sum())
+        xy = cand[np.flatnonzero(ok), chosen[ok]]
+        diam = diam[ok]
+    zc = _height_at_many(height, sp, xy[:, 0].copy(), xy[:, 1].copy(), False) if len(xy) else np.zeros(0)
+    rock_h = params.rock_height_ratio * diam
+    rocks = Rocks(x_m=xy[:, 0].copy(), y_m=xy[:, 1].copy(), z_m=zc, diameter_m=diam.copy(), height_m=rock_h,
+                  buried_m=rock_h.copy(), hazard=rock_h > limit)
+    return GroundTruth(
+        params=params, seed=int(seed), shape=shape, cell_size_m=s, upsample=up, spacing_m=sp,
+        height_m=height, orbital_m=orbital, dem_error_m=err, roughness_m=rgh, rocks=rocks,
+        obstacle=np.array(cm.obstacle, dtype=bool), start=start, goal=goal, step_limit_m=limit,
+        rocks_dropped=dropped, free_area_m2=free_area,
+    )
+
+
+def rock_cells(truth: GroundTruth, shape: tuple[int, int] | None = None, cell_size_m: float | None = None,
+               hazard_only: bool = True) -> np.ndarray:
+    """Mask of cells that a (hazard) rock's footprint disc overlaps (with positive area)."""
+    shape = shape if shape is not None else truth.shape
+    s = float(cell_size_m if cell_size_m is not None else truth.cell_size_m)
+    mask = np.zeros(shape, dtype=bool)
+    rk = truth.rocks
+    sel = rk.hazard if hazard_only else np.ones(len(rk), dtype=bool)
+    _mark_discs(mask, s, rk.x_m[sel].copy(), rk.y_m[sel].copy(), (rk.diameter_m[sel] / 2).copy())
+    return mask
+
+
+@numba.njit(cache=True)
+def _mark_discs(mask: np.ndarray, s: float, x: np.ndarray, y: np.ndarray, r: np.ndarray) -> None:
+    h, w = mask.shape
+    for n in range(x.shape[0]):
+        c0 = max(int(math.floor((x[n] - r[n]) / s)), 0)
+        c1 = min(int(math.floor((x[n] + r[n]) / s)), w - 1)
+        r0 = max(int(math.floor((y[n] - r[n]) / s)), 0)
+        r1 = min(int(math.floor((y[n] + r[n]) / s)), h - 1)
+        for row in range(r0, r1 + 1):
+            for col in range(c0, c1 + 1):
+                dx = max(col * s - x[n], 0.0, x[n] - (col + 1) * s)
+                dy = max(row * s - y[n], 0.0, y[n] - (row + 1) * s)
+                if dx * dx + dy * dy < r[n] * r[n]:
+                    mask[row, col] = True
+
+
+def hazard_cells(truth: GroundTruth, shape: tuple[int, int] | None = None,
+                 cell_size_m: float | None = None) -> np.ndarray:
+    """The omniscient hazard map: cells overlapped by the footprint of a hazard rock.
+
+    Parameters
+    ----------
+    truth
+        The ground truth.
+    shape, cell_size_m
+        Grid to rasterise on (default: the truth's planner grid).
+    """
+    return rock_cells(truth, shape, cell_size_m, hazard_only=True)
+
+
+def truth_elevation_cells(truth: GroundTruth) -> np.ndarray:
+    """True ground height (no rocks) at every cell centre of the planner's grid, ``(rows, cols)``."""
+    rows, cols = truth.shape
+    cells = np.stack(np.meshgrid(np.arange(rows), np.arange(cols), indexing="ij"), axis=-1)
+    return truth.height_at(cell_to_world(cells, truth.cell_size_m))
+
+
+def rock_area_fraction(truth: GroundTruth, min_diameter_m: float = 0.0, hazard_only: bool = False) -> float:
+    """Fraction of the free area covered by hidden rocks' footprints (``pi D^2 / 4``) with ``D >= min``."""
+    rk = truth.rocks
+    sel = rk.diameter_m >= min_diameter_m
+    if hazard_only:
+        sel &= rk.hazard
+    if truth.free_area_m2 <= 0:
+        return 0.0
+    return float(np.sum(math.pi * rk.diameter_m[sel] ** 2 / 4) / truth.free_area_m2)
+
+
+def hazard_rocks_per_100m2(truth: GroundTruth) -> float:
+    """Hazard rocks per 100 m^2 of free area."""
+    if truth.free_area_m2 <= 0:
+        return 0.0
+    return float(np.count_nonzero(truth.rocks.hazard) / truth.free_area_m2 * 100.0)
+
+
+def hazard_cell_fraction(truth: GroundTruth) -> float:
+    """Fraction of the map's free cells (not obstacles) that hold a hazard rock."""
+    free = ~truth.obstacle
+    return float(np.count_nonzero(hazard_cells(truth) & free) / max(np.count_nonzero(free), 1))
+
+
+__all__ = [
+    "DRIVABLE", "HAZARD", "GroundTruth", "Rocks", "WorldParams", "build_ground_truth", "cumulative_area_fraction",
+    "dem_error_field", "drivable_step_limit_m", "golombek_q", "hazard_cell_fraction", "hazard_cells",
+    "hazard_rocks_per_100m2", "orbital_vertices", "rock_area_fraction", "rock_cells", "rock_number_density",
+    "rover_chassis_clearance_m", "roughness_field", "sample_rock_diameters", "truth_elevation_cells",
+]
