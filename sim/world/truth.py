@@ -372,7 +372,7 @@ class GroundTruth:
 
 
 @numba.njit(cache=True, inline="always")
-def _height(z: np.ndarray, sp: float, x: float, y: float, triangles: bool) -> float:
+def surface_height(z: np.ndarray, sp: float, x: float, y: float, triangles: bool) -> float:
     nr, nc = z.shape
     u = min(max(x / sp, 0.0), nc - 1.0)
     v = min(max(y / sp, 0.0), nr - 1.0)
@@ -395,7 +395,7 @@ def _height(z: np.ndarray, sp: float, x: float, y: float, triangles: bool) -> fl
 def _height_at_many(z: np.ndarray, sp: float, x: np.ndarray, y: np.ndarray, triangles: bool) -> np.ndarray:
     out = np.empty(x.shape[0])
     for n in range(x.shape[0]):
-        out[n] = _height(z, sp, x[n], y[n], triangles)
+        out[n] = surface_height(z, sp, x[n], y[n], triangles)
     return out
 
 
