@@ -8,12 +8,15 @@ rows below the horizon are spaced so that on level ground their footprints are e
 range between ``min_range_m`` and ``range_m`` (uniform angles would put most hits at the rover's
 feet), and two rows look at and above the horizon (0 and +5 deg) to catch rises and tall rocks.
 
-:func:`scan` ray-marches the ground truth in numba: each ray is sampled every ``march_step_m``
-against the fine height grid, interpolated with MuJoCo's heightfield triangles (each square split
-along the diagonal from vertex ``[i, j]`` to ``[i+1, j+1]``), and the crossing is refined by
-bisection; each rock is intersected exactly as the ellipsoid :mod:`sim.world.truth` defines
-(semi-axes ``(D/2, D/2, height)`` centred on the ground). The nearest hit within ``range_m`` wins,
-so rays see what MuJoCo collides with. A ray that leaves the map misses.
+:func:`scan` ray-marches the ground truth in numba against the fine height grid, interpolated
+with MuJoCo's heightfield triangles (each square split along the diagonal from vertex ``[i, j]`` to
+``[i+1, j+1]``): each step is the ray's height above the ground divided by the fastest the ground
+can rise along the ray (the grid's steepest triangle), at least ``march_min_step_m``, so no
+crossing longer than that is jumped over; the crossing is refined by bisection. Each rock is
+intersected exactly as the ellipsoid :mod:`sim.world.truth` defines (semi-axes
+``(D/2, D/2, height)`` centred on the ground). The nearest hit within ``range_m`` wins, so rays see
+what MuJoCo collides with (``benchmarks/bench_sensing.py``: distances within 1e-4 m of
+``mj_multiRay``). A ray that leaves the map misses.
 
 Belief: :class:`BeliefMap` starts as the orbital map (elevation per cell; blocked = the costmap's
 impassable cells: map rocks, and cells steeper than its slope limit where it has one) and bins scan
@@ -68,8 +71,8 @@ class RangeSensor:
         Ground range of the lowest row on level ground.
     elevation_deg
         Explicit row elevations (degrees, negative below the horizon); overrides the default rows.
-    march_step_m
-        Ray-march sampling step (default: a quarter of the fine grid spacing).
+    march_min_step_m
+        Smallest ray-march step: a ray can miss only a crossing of the ground shorter than this.
     """
 
     fov_h_deg: float = 90.0
@@ -80,7 +83,7 @@ class RangeSensor:
     rate_hz: float = 1.0
     min_range_m: float = 0.5
     elevation_deg: tuple[float, ...] | None = None
-    march_step_m: float | None = None
+    march_min_step_m: float = 0.002
 
     def __post_init__(self) -> None:
         if not 0 < self.fov_h_deg <= 360:
@@ -94,8 +97,8 @@ class RangeSensor:
                 raise InputError(f"sensor {name} must be a positive number, got {v!r}")
         if self.min_range_m >= self.range_m:
             raise InputError(f"sensor min_range_m ({self.min_range_m}) must be below range_m ({self.range_m})")
-        if self.march_step_m is not None and not self.march_step_m > 0:
-            raise InputError(f"sensor march_step_m must be positive, got {self.march_step_m}")
+        if not self.march_min_step_m > 0:
+            raise InputError(f"sensor march_min_step_m must be positive, got {self.march_min_step_m}")
         if self.elevation_deg is not None and (len(self.elevation_deg) == 0 or
                                                any(not -90 < e < 90 for e in self.elevation_deg)):
             raise InputError(f"sensor elevation_deg must be angles in (-90, 90), got {self.elevation_deg}")
@@ -220,8 +223,8 @@ def _ray_ellipsoid(o: np.ndarray, d: np.ndarray, cx: float, cy: float, cz: float
 
 
 @numba.njit(cache=True)
-def _march(z: np.ndarray, sp: float, zmax: float, o: np.ndarray, dirs: np.ndarray, rocks: np.ndarray,
-           range_m: float, step_m: float, triangles: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _march(z: np.ndarray, sp: float, zmax: float, gmax: float, o: np.ndarray, dirs: np.ndarray, rocks: np.ndarray,
+           range_m: float, min_step_m: float, triangles: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     n = dirs.shape[0]
     dist = np.full(n, range_m)
     kind = np.zeros(n, dtype=np.int8)
@@ -237,16 +240,17 @@ def _march(z: np.ndarray, sp: float, zmax: float, o: np.ndarray, dirs: np.ndarra
                 tbest = t
                 rid[k] = int(rocks[j, 5])
         tend = min(tbest, range_m)
-        # Ground: sample every step_m, refine the first crossing by bisection.
+        # Ground: Lipschitz march (the surface rises at most gmax per metre, so a step of
+        # f / (|dz| + gmax |dxy|) cannot jump over a crossing), the crossing refined by bisection.
+        lip = abs(d[2]) + gmax * math.sqrt(d[0] * d[0] + d[1] * d[1]) + 1e-12
         tprev = 0.0
         fprev = o[2] - surface_height(z, sp, o[0], o[1], triangles)
         tground = np.inf
         if fprev <= 0.0:
             tground = 0.0
         else:
-            t = 0.0
-            while t < tend:
-                t = min(t + step_m, tend)
+            while tprev < tend:
+                t = min(tprev + max(fprev / lip, min_step_m), tend)
                 x = o[0] + t * d[0]
                 y = o[1] + t * d[1]
                 zr = o[2] + t * d[2]
@@ -255,18 +259,20 @@ def _march(z: np.ndarray, sp: float, zmax: float, o: np.ndarray, dirs: np.ndarra
                 f = zr - surface_height(z, sp, x, y, triangles)
                 if f <= 0.0:
                     lo, hi = tprev, t
-                    for _ in range(40):
+                    for _ in range(60):
                         mid = 0.5 * (lo + hi)
-                        fm = o[2] + mid * d[2] - surface_height(z, sp, o[0] + mid * d[0], o[1] + mid * d[1], triangles)
+                        fm = o[2] + mid * d[2] - surface_height(z, sp, o[0] + mid * d[0], o[1] + mid * d[1],
+                                                                triangles)
                         if fm > 0.0:
                             lo = mid
                         else:
                             hi = mid
-                        if hi - lo < 1e-6:
+                        if hi - lo < 1e-7:
                             break
                     tground = 0.5 * (lo + hi)
                     break
                 tprev = t
+                fprev = f
         if tground < tend:
             dist[k] = tground
             kind[k] = 1
@@ -331,10 +337,9 @@ def scan(truth: GroundTruth, pose_xy: np.ndarray, yaw_rad: float, mast_z: float 
         origin = np.array([pose_xy[0], pose_xy[1], float(mast_z)])
     dirs = sensor.directions(attitude=rot) if directions is None else np.asarray(directions, dtype=float)
     dirs = np.ascontiguousarray(dirs / np.linalg.norm(dirs, axis=-1, keepdims=True))
-    step = sensor.march_step_m if sensor.march_step_m is not None else truth.spacing_m / 4
-    zmax = float(truth.height_m.max())
-    dist, kind, rid = _march(truth.height_m, truth.spacing_m, zmax, origin, dirs,
-                             _rock_table(truth, origin, sensor.range_m), sensor.range_m, step, True)
+    dist, kind, rid = _march(truth.height_m, truth.spacing_m, truth.max_height_m, truth.max_gradient,
+                             origin, dirs, _rock_table(truth, origin, sensor.range_m), sensor.range_m,
+                             sensor.march_min_step_m, True)
     points = origin + dist[:, None] * dirs
     for a in (dirs, dist, points, kind, rid):
         a.setflags(write=False)

@@ -48,6 +48,7 @@ as ``sim.scene.hfield_vertices(elevation, s, upsample)``, so ``height_m`` can be
 
 from __future__ import annotations
 
+import functools
 import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, fields
@@ -344,6 +345,22 @@ class GroundTruth:
     def __post_init__(self) -> None:
         for name in ("height_m", "orbital_m", "dem_error_m", "roughness_m", "obstacle"):
             getattr(self, name).setflags(write=False)
+
+    @functools.cached_property
+    def max_gradient(self) -> float:
+        """Steepest gradient (rise per metre) of any heightfield triangle of ``height_m``."""
+        z = self.height_m
+        sp = self.spacing_m
+        a = (z[:-1, 1:] - z[:-1, :-1]) / sp  # lower triangle: along x on the bottom edge
+        b = (z[1:, 1:] - z[:-1, 1:]) / sp  # ... along y on the right edge
+        c = (z[1:, :-1] - z[:-1, :-1]) / sp  # upper triangle: along y on the left edge
+        e = (z[1:, 1:] - z[1:, :-1]) / sp  # ... along x on the top edge
+        return float(max(np.hypot(a, b).max(initial=0.0), np.hypot(e, c).max(initial=0.0)))
+
+    @functools.cached_property
+    def max_height_m(self) -> float:
+        """Highest vertex of ``height_m``."""
+        return float(self.height_m.max())
 
     @property
     def map_rock_cells(self) -> np.ndarray:
