@@ -20,15 +20,18 @@ what MuJoCo collides with (``benchmarks/bench_sensing.py``: distances within 1e-
 
 Belief: :class:`BeliefMap` starts as the orbital map (elevation per cell; blocked = the costmap's
 impassable cells: map rocks, and cells steeper than its slope limit where it has one) and bins scan
-hits into the planner's cells. A cell with at least ``min_hits`` hits is *seen*; for it, a plane is
-fitted by least squares to the hits of its 3 x 3 block of cells (the slope between neighbour
-cells), its step is the largest height (residual from that plane) of one of its own hits above any
-hit of the block within ``step_window_m`` horizontally (a local max - min at
-wheel scale, so that a cell-wide max - min does not add up the terrain's roughness), and its
-elevation is the median of its hits moved to the cell centre along the plane. A seen cell is *blocked* when its step
-exceeds the drivable step limit or its slope exceeds the slope limit, else *seen free*. Unseen
-cells keep the orbital values. Occlusion follows from the geometry: a ray ends at its first hit, so
-the ground behind a rock gets no hits and is not marked seen. Map rocks stay blocked.
+hits into the planner's cells. A cell with at least ``min_hits`` hits is *seen*. For it a ground
+plane is fitted by least squares to the hits of its 3 x 3 block of cells (the slope between
+neighbour cells): started from the orbital map's tilt through the block's 10 % lowest hits, then
+refitted three times to the hits within half the step limit of the plane, so that rocks do not
+tilt it. Its step is the larger of (a) the largest height (residual from that plane) of one of its
+own hits above any hit of the block within ``step_window_m`` horizontally (a local max - min at
+wheel scale: a cell-wide max - min would add up the terrain's roughness) and (b) the largest
+height of its own hits above the plane (the top of a rock too wide for the window). Its elevation
+is the median of its hits moved to the cell centre along the plane. A seen cell is *blocked* when
+its step exceeds the drivable step limit or its slope exceeds the slope limit, else *seen free*.
+Unseen cells keep the orbital values. Occlusion follows from the geometry: a ray ends at its first
+hit, so the ground behind a rock gets no hits and is not marked seen. Map rocks stay blocked.
 """
 
 from __future__ import annotations
@@ -49,6 +52,10 @@ from sim.world.truth import GroundTruth, drivable_step_limit_m, surface_height
 UNSEEN, SEEN_FREE, SEEN_BLOCKED = 0, 1, 2
 #: What a ray hit (:attr:`ScanResult.kind`).
 MISS, GROUND, ROCK = 0, 1, 2
+#: Ground-plane refits of a cell's 3 x 3 block to the hits within half a step limit of the plane.
+PLANE_REFITS = 3
+#: Quantile of the block's hits (about the orbital tilt) that starts the ground plane.
+GROUND_QUANTILE = 0.1
 
 
 @dataclass(frozen=True)
@@ -434,6 +441,10 @@ class BeliefMap:
         self.map_obstacle = np.array(costmap.obstacle, dtype=bool)
         self.elevation_m = np.array(costmap.elevation_m, dtype=float)
         self.slope_deg = np.array(costmap.slope_deg, dtype=float)
+        if min(self.shape) >= 2:
+            self._orbital_gy, self._orbital_gx = np.gradient(self.elevation_m, self.cell_size_m)
+        else:
+            self._orbital_gy = self._orbital_gx = np.zeros(self.shape)
         self.step_m = np.full(self.shape, np.nan)
         self.blocked = ~np.array(costmap.passable, dtype=bool)
         self.seen = np.zeros(self.shape, dtype=bool)
@@ -505,17 +516,28 @@ class BeliefMap:
         s = self.cell_size_m
         xc, yc = (c + 0.5) * s, (r + 0.5) * s
         a = np.stack([np.ones(len(block)), block[:, 0] - xc, block[:, 1] - yc], axis=-1)
-        coef, _, rank, _ = np.linalg.lstsq(a, block[:, 2], rcond=None)
-        if rank < 3:  # hits on a line: no slope estimate from the block; keep the orbital slope
-            gx = gy = 0.0
-            slope = float(self.slope_deg[r, c])
-        else:
-            gx, gy = float(coef[1]), float(coef[2])
-            slope = math.degrees(math.atan(math.hypot(gx, gy)))
+        # Ground plane: start from the orbital tilt through the block's low hits, then refit to the
+        # hits within half a step limit of the plane (rocks stand above it and are left out).
+        g0 = np.array([0.0, self._orbital_gx[r, c], self._orbital_gy[r, c]])
+        coef = g0.copy()
+        coef[0] = float(np.quantile(block[:, 2] - a @ g0, GROUND_QUANTILE))
+        rank = 3
+        for _ in range(PLANE_REFITS):
+            keep = np.abs(block[:, 2] - a @ coef) < 0.5 * self.step_limit_m
+            if keep.sum() < 3:
+                break
+            new, _, rank, _ = np.linalg.lstsq(a[keep], block[keep, 2], rcond=None)
+            if rank < 3:
+                break
+            coef = new
+        gx, gy = float(coef[1]), float(coef[2])  # the orbital tilt when the hits cannot fix a plane
+        slope = math.degrees(math.atan(math.hypot(gx, gy)))
         detrended = own[:, 2] - gx * (own[:, 0] - xc) - gy * (own[:, 1] - yc)
         block_z = block[:, 2] - gx * (block[:, 0] - xc) - gy * (block[:, 1] - yc)
-        step = _local_step(np.ascontiguousarray(own[:, :2]), detrended, np.ascontiguousarray(block[:, :2]),
-                           block_z, self.step_window_m)
+        local = _local_step(np.ascontiguousarray(own[:, :2]), detrended, np.ascontiguousarray(block[:, :2]),
+                            block_z, self.step_window_m)
+        above = float(detrended.max() - coef[0])
+        step = max(local, above)
         self.seen[r, c] = True
         self.step_m[r, c] = step
         self.slope_deg[r, c] = slope
