@@ -17,8 +17,9 @@ import numpy as np
 
 from benchmarks.common import best_of
 from planner.scenarios import MARS_RELIEF_M, MARS_SHAPE, mars
+from sim.world.belief import BeliefMap
 from sim.world.mjrays import mujoco_ray_distances, ray_model
-from sim.world.sensing import BeliefMap, RangeSensor, scan
+from sim.world.sensing import RangeSensor, scan
 from sim.world.truth import WorldParams, build_ground_truth
 
 YAW_RAD = 0.7

@@ -14,9 +14,10 @@ from planner.errors import InputError
 from planner.grid import world_to_cell
 from planner.rover import RoverParams
 from planner.scenarios import MARS_RELIEF_M, from_arrays, mars
-from sim.scene import hfield_vertices
+from sim.physics.scene import hfield_vertices
+from sim.world.belief import BeliefMap
 from sim.world.mjrays import mujoco_ray_distances, ray_model
-from sim.world.sensing import GROUND, ROCK, BeliefMap, RangeSensor, scan
+from sim.world.sensing import GROUND, ROCK, RangeSensor, scan
 from sim.world.truth import (
     ROVER_XML,
     GroundTruth,

@@ -54,75 +54,34 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass, fields
 from pathlib import Path
 
-import numba
 import numpy as np
-from scipy import special
 
 from planner.errors import InputError
 from planner.grid import cell_to_world, check_cell
 from planner.rover import RoverParams
 from planner.scenarios import Scenario
+from sim.world.fields import _height_at_many, dem_error_field, orbital_vertices, roughness_field, surface_height
+from sim.world.rocks import (
+    DRIVABLE,
+    HAZARD,
+    Rocks,
+    _place_rocks,
+    cumulative_area_fraction,
+    golombek_q,
+    hazard_cell_fraction,
+    hazard_cells,
+    hazard_rocks_per_100m2,
+    rock_area_fraction,
+    rock_cells,
+    rock_number_density,
+    sample_rock_diameters,
+)
 
 #: The rover model whose chassis clearance bounds the drivable step.
 ROVER_XML = Path(__file__).resolve().parents[2] / "models" / "rover.xml"
 #: Positions tried for one rock before it is dropped.
 PLACEMENT_TRIES = 32
-#: Points of the tabulated cumulative number density used for inverse-transform sampling.
-_CDF_POINTS = 4097
 MODELS = ("map", "rough")
-HAZARD = "hazard"
-DRIVABLE = "drivable"
-
-
-def golombek_q(k: float) -> float:
-    """Golombek & Rapp (1997) exponent ``q(k) = 1.79 + 0.152 / k`` (1/m)."""
-    return 1.79 + 0.152 / k
-
-
-def cumulative_area_fraction(k: float, diameter_m: np.ndarray | float) -> np.ndarray | float:
-    """``F_k(D) = k exp(-q(k) D)``: fraction of the ground covered by rocks of diameter ``>= D``."""
-    if k <= 0:
-        return np.zeros_like(np.asarray(diameter_m, dtype=float)) if np.ndim(diameter_m) else 0.0
-    return k * np.exp(-golombek_q(k) * np.asarray(diameter_m, dtype=float))
-
-
-def _count_antiderivative(q: float, d: np.ndarray) -> np.ndarray:
-    """Antiderivative of ``exp(-q D) / D^2``: ``-exp(-q D) / D + q E1(q D)``."""
-    d = np.asarray(d, dtype=float)
-    return -np.exp(-q * d) / d + q * special.exp1(q * d)
-
-
-def rock_number_density(k: float, dmin_m: float, dmax_m: float) -> float:
-    """Rocks per square metre with diameters in ``[dmin_m, dmax_m]``.
-
-    ``integral (-dF/dD) / (pi D^2 / 4) dD = (4 k q / pi) integral exp(-q D) / D^2 dD``.
-    """
-    if k <= 0 or dmax_m <= dmin_m:
-        return 0.0
-    q = golombek_q(k)
-    a = _count_antiderivative(q, np.array([dmin_m, dmax_m]))
-    return float(4.0 * k * q / math.pi * (a[1] - a[0]))
-
-
-def sample_rock_diameters(
-    rng: np.random.Generator, k: float, dmin_m: float, dmax_m: float, area_m2: float
-) -> np.ndarray:
-    """Diameters of the rocks on ``area_m2`` of ground (Poisson count, inverse-transform sizes).
-
-    Returns
-    -------
-    numpy.ndarray
-        Diameters in metres, sorted largest first.
-    """
-    lam = rock_number_density(k, dmin_m, dmax_m) * area_m2
-    if lam <= 0:
-        return np.zeros(0)
-    n = int(rng.poisson(lam))
-    grid = np.geomspace(dmin_m, dmax_m, _CDF_POINTS)
-    cdf = _count_antiderivative(golombek_q(k), grid)
-    cdf = (cdf - cdf[0]) / (cdf[-1] - cdf[0])
-    d = np.interp(rng.random(n), cdf, grid)
-    return np.sort(d)[::-1].copy()
 
 
 def rover_chassis_clearance_m(rover: RoverParams, model_path: Path | str | None = None) -> float:
@@ -245,56 +204,6 @@ class WorldParams:
 
 
 @dataclass(frozen=True, eq=False)
-class Rocks:
-    """Hidden rocks (arrays of equal length, largest first).
-
-    Attributes
-    ----------
-    x_m, y_m
-        Centre in the world frame.
-    z_m
-        Centre of the ellipsoid = ground height at ``(x, y)``.
-    diameter_m
-        Footprint diameter ``D`` (horizontal semi-axes ``D/2``).
-    height_m
-        Height above the ground (vertical semi-axis).
-    buried_m
-        Depth of the rock's bottom below the ground (= ``height_m``: the lower half is buried).
-    hazard
-        Taller than the drivable step limit.
-    """
-
-    x_m: np.ndarray
-    y_m: np.ndarray
-    z_m: np.ndarray
-    diameter_m: np.ndarray
-    height_m: np.ndarray
-    buried_m: np.ndarray
-    hazard: np.ndarray
-
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            getattr(self, f.name).setflags(write=False)
-
-    def __len__(self) -> int:
-        return int(self.x_m.shape[0])
-
-    @property
-    def kind(self) -> np.ndarray:
-        """``"hazard"`` or ``"drivable"`` per rock."""
-        return np.where(self.hazard, HAZARD, DRIVABLE)
-
-    @property
-    def semi_axes_m(self) -> np.ndarray:
-        """``(n, 3)`` ellipsoid semi-axes ``(D/2, D/2, height)``."""
-        return np.stack([self.diameter_m / 2, self.diameter_m / 2, self.height_m], axis=-1)
-
-    def as_array(self) -> np.ndarray:
-        """``(n, 6)`` array of ``x_m, y_m, z_m, diameter_m, height_m, buried_m``."""
-        return np.stack([self.x_m, self.y_m, self.z_m, self.diameter_m, self.height_m, self.buried_m], axis=-1)
-
-
-@dataclass(frozen=True, eq=False)
 class GroundTruth:
     """The world of one episode (see the module docstring).
 
@@ -388,161 +297,6 @@ class GroundTruth:
         return out.reshape(xy.shape[:-1])
 
 
-@numba.njit(cache=True, inline="always")
-def surface_height(z: np.ndarray, sp: float, x: float, y: float, triangles: bool) -> float:
-    nr, nc = z.shape
-    u = min(max(x / sp, 0.0), nc - 1.0)
-    v = min(max(y / sp, 0.0), nr - 1.0)
-    j = min(int(u), nc - 2)
-    i = min(int(v), nr - 2)
-    fu = u - j
-    fv = v - i
-    z00 = z[i, j]
-    z01 = z[i, j + 1]
-    z10 = z[i + 1, j]
-    z11 = z[i + 1, j + 1]
-    if triangles:
-        if fu >= fv:
-            return z00 + fu * (z01 - z00) + fv * (z11 - z01)
-        return z00 + fv * (z10 - z00) + fu * (z11 - z10)
-    return (z00 * (1 - fu) + z01 * fu) * (1 - fv) + (z10 * (1 - fu) + z11 * fu) * fv
-
-
-@numba.njit(cache=True)
-def _height_at_many(z: np.ndarray, sp: float, x: np.ndarray, y: np.ndarray, triangles: bool) -> np.ndarray:
-    out = np.empty(x.shape[0])
-    for n in range(x.shape[0]):
-        out[n] = surface_height(z, sp, x[n], y[n], triangles)
-    return out
-
-
-def orbital_vertices(elevation_m: np.ndarray, cell_size_m: float, upsample: int) -> np.ndarray:
-    """Cell-centred elevation interpolated bilinearly (edges clamped) onto the fine vertices.
-
-    The same surface as ``sim.scene.hfield_vertices`` (a test checks it): a vertex on a cell
-    centre carries that cell's elevation exactly.
-    """
-    elevation_m = np.asarray(elevation_m, dtype=float)
-    h, w = elevation_m.shape
-    # Vertex j sits at x = j * s / u; cell-centre coordinate u_c = x / s - 0.5 (see planner.grid).
-    cu = np.clip(np.arange(upsample * w + 1) / upsample - 0.5, 0.0, w - 1.0)
-    cv = np.clip(np.arange(upsample * h + 1) / upsample - 0.5, 0.0, h - 1.0)
-    j0 = np.minimum(np.floor(cu).astype(np.int64), max(w - 2, 0))
-    i0 = np.minimum(np.floor(cv).astype(np.int64), max(h - 2, 0))
-    fu = cu - j0
-    fv = cv - i0
-    j1 = np.minimum(j0 + 1, w - 1)
-    i1 = np.minimum(i0 + 1, h - 1)
-    e = elevation_m
-    top = e[np.ix_(i0, j0)] * (1 - fu) + e[np.ix_(i0, j1)] * fu
-    bot = e[np.ix_(i1, j0)] * (1 - fu) + e[np.ix_(i1, j1)] * fu
-    return top * (1 - fv)[:, None] + bot * fv[:, None]
-
-
-def _rescale(field: np.ndarray, rms: float) -> np.ndarray:
-    field = field - field.mean()
-    now = math.sqrt(float(np.mean(field**2)))
-    return field * (rms / now) if now > 0 else field
-
-
-def _filtered_noise(rng: np.random.Generator, shape: tuple[int, int], spacing_m: float, pad: int,
-                    amplitude: object) -> np.ndarray:
-    """White noise on a grid padded by ``pad`` vertices, filtered by ``amplitude(f)`` (f in 1/m)."""
-    nr, nc = shape[0] + 2 * pad, shape[1] + 2 * pad
-    noise = rng.standard_normal((nr, nc))
-    fy = np.fft.fftfreq(nr, d=spacing_m)[:, None]
-    fx = np.fft.rfftfreq(nc, d=spacing_m)[None, :]
-    amp = amplitude(np.hypot(fx, fy))  # type: ignore[operator]
-    field = np.fft.irfft2(np.fft.rfft2(noise) * amp, s=(nr, nc))
-    return field[pad : pad + shape[0], pad : pad + shape[1]]
-
-
-def dem_error_field(rng: np.random.Generator, shape: tuple[int, int], spacing_m: float,
-                    rms_m: float, corr_m: float) -> np.ndarray:
-    """Smooth Gaussian random field with covariance ``rms^2 exp(-r^2 / corr^2)`` (exact RMS)."""
-    if rms_m == 0:
-        return np.zeros(shape)
-    pad = int(math.ceil(3 * corr_m / spacing_m))
-    field = _filtered_noise(rng, shape, spacing_m, pad,
-                            lambda f: np.exp(-((2 * math.pi * f) ** 2) * corr_m**2 / 8.0))
-    return _rescale(field, rms_m)
-
-
-def roughness_field(rng: np.random.Generator, shape: tuple[int, int], spacing_m: float, rms_m: float,
-                    hurst: float, wavelength_m: float) -> np.ndarray:
-    """Fractal surface, amplitude ``(f^2 + f0^2)^(-(H+1)/2)``, ``f0 = 1 / wavelength`` (exact RMS)."""
-    if rms_m == 0:
-        return np.zeros(shape)
-    pad = int(math.ceil(2 * wavelength_m / spacing_m))
-    f0 = 1.0 / wavelength_m
-    field = _filtered_noise(rng, shape, spacing_m, pad, lambda f: (f**2 + f0**2) ** (-(hurst + 1.0) / 2.0))
-    return _rescale(field, rms_m)
-
-
-@numba.njit(cache=True)
-def _footprint_hits(forbidden: np.ndarray, s: float, x: float, y: float, r: float) -> bool:
-    """Whether a disc overlaps a forbidden cell or leaves the grid."""
-    h, w = forbidden.shape
-    if x - r < 0 or y - r < 0 or x + r > w * s or y + r > h * s:
-        return True
-    c0 = int(math.floor((x - r) / s))
-    c1 = min(int(math.floor((x + r) / s)), w - 1)
-    r0 = int(math.floor((y - r) / s))
-    r1 = min(int(math.floor((y + r) / s)), h - 1)
-    for row in range(r0, r1 + 1):
-        for col in range(c0, c1 + 1):
-            if not forbidden[row, col]:
-                continue
-            dx = max(col * s - x, 0.0, x - (col + 1) * s)
-            dy = max(row * s - y, 0.0, y - (row + 1) * s)
-            if dx * dx + dy * dy < r * r:
-                return True
-    return False
-
-
-@numba.njit(cache=True)
-def _place_rocks(forbidden: np.ndarray, s: float, diam: np.ndarray, cand: np.ndarray,
-                 bucket_m: float) -> np.ndarray:
-    """Index of the accepted candidate of each rock (``-1``: dropped); rocks are largest first."""
-    h, w = forbidden.shape
-    n, tries = cand.shape[0], cand.shape[1]
-    nbx = int(math.ceil(w * s / bucket_m)) + 1
-    nby = int(math.ceil(h * s / bucket_m)) + 1
-    head = np.full(nbx * nby, -1, dtype=np.int64)
-    nxt = np.full(n, -1, dtype=np.int64)
-    px = np.empty(n)
-    py = np.empty(n)
-    chosen = np.full(n, -1, dtype=np.int64)
-    for i in range(n):
-        r = diam[i] / 2
-        for t in range(tries):
-            x = cand[i, t, 0]
-            y = cand[i, t, 1]
-            if _footprint_hits(forbidden, s, x, y, r):
-                continue
-            bx = int(x / bucket_m)
-            by = int(y / bucket_m)
-            clash = False
-            for ey in range(max(by - 1, 0), min(by + 2, nby)):
-                for ex in range(max(bx - 1, 0), min(bx + 2, nbx)):
-                    j = head[ey * nbx + ex]
-                    while j >= 0 and not clash:
-                        rr = r + diam[j] / 2
-                        if (px[j] - x) ** 2 + (py[j] - y) ** 2 < rr * rr:
-                            clash = True
-                        j = nxt[j]
-            if clash:
-                continue
-            chosen[i] = t
-            px[i] = x
-            py[i] = y
-            b = by * nbx + bx
-            nxt[i] = head[b]
-            head[b] = i
-            break
-    return chosen
-
-
 def _seed_sequence(seed: int) -> np.random.SeedSequence:
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise InputError(f"world seed must be a non-negative integer, got {seed!r}")
@@ -625,48 +379,6 @@ def build_ground_truth(
     )
 
 
-def rock_cells(truth: GroundTruth, shape: tuple[int, int] | None = None, cell_size_m: float | None = None,
-               hazard_only: bool = True) -> np.ndarray:
-    """Mask of cells that a (hazard) rock's footprint disc overlaps (with positive area)."""
-    shape = shape if shape is not None else truth.shape
-    s = float(cell_size_m if cell_size_m is not None else truth.cell_size_m)
-    mask = np.zeros(shape, dtype=bool)
-    rk = truth.rocks
-    sel = rk.hazard if hazard_only else np.ones(len(rk), dtype=bool)
-    _mark_discs(mask, s, rk.x_m[sel].copy(), rk.y_m[sel].copy(), (rk.diameter_m[sel] / 2).copy())
-    return mask
-
-
-@numba.njit(cache=True)
-def _mark_discs(mask: np.ndarray, s: float, x: np.ndarray, y: np.ndarray, r: np.ndarray) -> None:
-    h, w = mask.shape
-    for n in range(x.shape[0]):
-        c0 = max(int(math.floor((x[n] - r[n]) / s)), 0)
-        c1 = min(int(math.floor((x[n] + r[n]) / s)), w - 1)
-        r0 = max(int(math.floor((y[n] - r[n]) / s)), 0)
-        r1 = min(int(math.floor((y[n] + r[n]) / s)), h - 1)
-        for row in range(r0, r1 + 1):
-            for col in range(c0, c1 + 1):
-                dx = max(col * s - x[n], 0.0, x[n] - (col + 1) * s)
-                dy = max(row * s - y[n], 0.0, y[n] - (row + 1) * s)
-                if dx * dx + dy * dy < r[n] * r[n]:
-                    mask[row, col] = True
-
-
-def hazard_cells(truth: GroundTruth, shape: tuple[int, int] | None = None,
-                 cell_size_m: float | None = None) -> np.ndarray:
-    """The omniscient hazard map: cells overlapped by the footprint of a hazard rock.
-
-    Parameters
-    ----------
-    truth
-        The ground truth.
-    shape, cell_size_m
-        Grid to rasterise on (default: the truth's planner grid).
-    """
-    return rock_cells(truth, shape, cell_size_m, hazard_only=True)
-
-
 def truth_elevation_cells(truth: GroundTruth) -> np.ndarray:
     """True ground height (no rocks) at every cell centre of the planner's grid, ``(rows, cols)``."""
     rows, cols = truth.shape
@@ -674,32 +386,9 @@ def truth_elevation_cells(truth: GroundTruth) -> np.ndarray:
     return truth.height_at(cell_to_world(cells, truth.cell_size_m))
 
 
-def rock_area_fraction(truth: GroundTruth, min_diameter_m: float = 0.0, hazard_only: bool = False) -> float:
-    """Fraction of the free area covered by hidden rocks' footprints (``pi D^2 / 4``) with ``D >= min``."""
-    rk = truth.rocks
-    sel = rk.diameter_m >= min_diameter_m
-    if hazard_only:
-        sel &= rk.hazard
-    if truth.free_area_m2 <= 0:
-        return 0.0
-    return float(np.sum(math.pi * rk.diameter_m[sel] ** 2 / 4) / truth.free_area_m2)
-
-
-def hazard_rocks_per_100m2(truth: GroundTruth) -> float:
-    """Hazard rocks per 100 m^2 of free area."""
-    if truth.free_area_m2 <= 0:
-        return 0.0
-    return float(np.count_nonzero(truth.rocks.hazard) / truth.free_area_m2 * 100.0)
-
-
-def hazard_cell_fraction(truth: GroundTruth) -> float:
-    """Fraction of the map's free cells (not obstacles) that hold a hazard rock."""
-    free = ~truth.obstacle
-    return float(np.count_nonzero(hazard_cells(truth) & free) / max(np.count_nonzero(free), 1))
-
-
 __all__ = [
-    "DRIVABLE", "HAZARD", "GroundTruth", "Rocks", "WorldParams", "build_ground_truth", "cumulative_area_fraction",
+    "DRIVABLE", "HAZARD", "GroundTruth", "Rocks", "WorldParams", "build_ground_truth", "surface_height",
+    "cumulative_area_fraction",
     "dem_error_field", "drivable_step_limit_m", "golombek_q", "hazard_cell_fraction", "hazard_cells",
     "hazard_rocks_per_100m2", "orbital_vertices", "rock_area_fraction", "rock_cells", "rock_number_density",
     "rover_chassis_clearance_m", "roughness_field", "sample_rock_diameters", "truth_elevation_cells",
