@@ -50,6 +50,7 @@ from numba import njit
 from scipy.sparse.csgraph import dijkstra
 
 from planner.errors import FrontTooLarge, InputError
+from planner.lattice import SearchGraph, search_graph
 from planner.objectives import OBJECTIVE_NAMES, MoveTables, path_objectives
 from planner.pareto import hypervolume, nondominated_mask, reference_point
 from planner.problem import SearchOutput, SearchProblem
@@ -61,6 +62,8 @@ MEMORY_SHARE = 0.25
 MAX_LABELS_CAP = 200_000_000
 #: Relative tolerance of cost comparisons (see the module docstring).
 REL_TOL = 1e-9
+#: Default heuristic on the heading lattice (see :func:`search`).
+HEURISTIC = "lattice"
 
 _OK = 0
 _TOO_MANY = 1
@@ -192,7 +195,9 @@ def _boa_kernel(succ, c1, c2, h1, h2, start, goal, tol2, eps, max_labels):  # no
         g2 = hp[0, 4]
         s = int(hp[0, 5])
         hsize = _heap_pop(hp, hsize, 3, _ROW)
-        if g2 + tol2 >= g2min[s] or one_eps * f2 + tol2 >= g2min[goal]:
+        # (1 + eps) f2 may overflow to inf for a huge eps: before the first solution g2min[goal]
+        # is inf too, and inf >= inf must not prune (every label would go)
+        if g2 + tol2 >= g2min[s] or (nsol > 0 and one_eps * f2 + tol2 >= g2min[goal]):
             continue
         g2min[s] = g2
         expanded += 1
@@ -210,7 +215,7 @@ def _boa_kernel(succ, c1, c2, h1, h2, start, goal, tol2, eps, max_labels):  # no
             if ng2 + tol2 >= g2min[t]:
                 continue
             nf2 = ng2 + h2[t]
-            if one_eps * nf2 + tol2 >= g2min[goal]:
+            if nsol > 0 and one_eps * nf2 + tol2 >= g2min[goal]:
                 continue
             ng1 = g1 + c1[s, k]
             if nlab == cap:
@@ -532,6 +537,29 @@ def backward_heuristics(succ: np.ndarray, costs: Sequence[np.ndarray], goal: int
     return out
 
 
+def search_heuristics(graph: SearchGraph, tables: MoveTables, names: Sequence[str], lattice: bool = True
+                      ) -> np.ndarray:
+    """Exact cost-to-goal of every state of ``graph`` for each objective (``(len(names), S)``).
+
+    On cells, :func:`backward_heuristics`. On the heading lattice, an objective without a turn
+    term costs the same from every state of a cell, so its cell-level cost-to-goal is exact and
+    is lifted; a heading objective gets a backward Dijkstra over the lattice (``lattice=True``)
+    or the cell-level one, a lower bound (``lattice=False``). All are consistent.
+    """
+    if graph.lattice is None:
+        return backward_heuristics(graph.succ, graph.costs, graph.goal)
+    out = np.empty((len(names), graph.lattice.size))
+    goal_cell = int(graph.cells_of(np.array([graph.goal]))[0])
+    flat = [j for j, nm in enumerate(names) if not (lattice and tables.turn_table(nm) is not None)]
+    if flat:
+        cell = backward_heuristics(tables.succ, [tables.objective(names[j]) for j in flat], goal_cell)
+        out[flat] = graph.lift(cell)
+    turned = [j for j in range(len(names)) if j not in flat]
+    if turned:
+        out[turned] = backward_heuristics(graph.succ, [graph.costs[j] for j in turned], graph.goal)
+    return out
+
+
 def tolerances(costs: Sequence[np.ndarray], succ: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
     """Absolute comparison tolerance of each objective: 1e-9 x max(1, max move cost x (rows + cols))."""
     ok = succ >= 0
@@ -598,6 +626,8 @@ def search(
     epsilon: float | None = None,
     max_labels: int | None = None,
     method: str = "auto",
+    heading: bool | None = None,
+    heuristic: str = HEURISTIC,
 ) -> SearchOutput:
     """The Pareto set of start-goal paths of ``problem`` for additive ``objectives``.
 
@@ -614,14 +644,24 @@ def search(
         :class:`planner.errors.FrontTooLarge`.
     method
         ``auto`` (BOA* for two objectives, LTMOA* otherwise), ``boa`` or ``ltmoa``.
+    heading
+        Search states: ``None`` (default) the heading lattice of :mod:`planner.lattice` when an
+        objective depends on the heading of arrival (``energy``: turns included, so a path's
+        energy objective is its ``energy_j``), cells otherwise; ``True`` the lattice always;
+        ``False`` cells always (``energy`` is then the move-only energy, without turns).
+    heuristic
+        On the lattice: ``lattice`` (backward Dijkstra over the lattice: exact cost-to-goal with
+        turns) or ``cell`` (the cell-level cost-to-goal, a looser lower bound that is cheaper to
+        compute). Both are admissible and consistent.
 
     Returns
     -------
     SearchOutput
         One path per distinct Pareto-optimal cost vector, sorted by the first objective;
         ``expansions`` counts expanded labels; ``extra`` holds ``objectives``, ``exact``,
-        ``epsilon``, ``method``, ``labels_expanded``, ``labels_generated``, ``front_objectives``,
-        ``hypervolume``, ``reference_point`` and ``heuristic_time_s``.
+        ``epsilon``, ``method``, ``heading_lattice``, ``states``, ``labels_expanded``,
+        ``labels_generated``, ``front_objectives``, ``hypervolume``, ``reference_point`` and
+        ``heuristic_time_s``.
     """
 
     tables = problem.tables
@@ -633,6 +673,8 @@ def search(
         raise InputError(f"unknown pareto method {method!r} (auto, boa, ltmoa)")
     if method == "boa" and len(names) != 2:
         raise InputError("BOA* takes exactly two objectives")
+    if heuristic not in ("lattice", "cell"):
+        raise InputError(f"unknown pareto heuristic {heuristic!r} (lattice, cell)")
     use_boa = method == "boa" or (method == "auto" and len(names) == 2)
     if max_labels is None:
         max_labels = default_max_labels(len(names), use_boa)
@@ -640,26 +682,26 @@ def search(
         raise InputError(f"max_labels must be positive, got {max_labels}")
     _warm()
 
-    succ = np.array(tables.succ, dtype=np.int32)
-    costs = [np.array(tables.objective(nm), dtype=np.float64) for nm in names]
+    start, goal = problem.start_index, problem.goal_index
+    graph = search_graph(tables, names, start, goal, heading)
+    succ, costs = graph.succ, list(graph.costs)
     if any((c[succ >= 0] < 0).any() for c in costs):
         raise InputError("pareto needs non-negative move costs (switch regeneration off for energy)")
     shape = problem.scenario.costmap.shape
     tol = tolerances(costs, succ, shape)
-    start, goal = problem.start_index, problem.goal_index
 
     t0 = time.perf_counter()
-    heur = backward_heuristics(succ, costs, goal)
+    heur = search_heuristics(graph, tables, names, heuristic == "lattice")
     t_heur = time.perf_counter() - t0
-    if not np.isfinite(heur[0, start]):
+    if not np.isfinite(heur[0, graph.start]):
         status, sols, st, par, expanded, generated = _OK, np.zeros(0, np.int32), None, None, 0, 0
     elif use_boa:
         status, sols, st, par, expanded, generated = _boa_kernel(
-            succ, costs[0], costs[1], heur[0], heur[1], start, goal, tol[1], eps, int(max_labels)
+            succ, costs[0], costs[1], heur[0], heur[1], graph.start, graph.goal, tol[1], eps, int(max_labels)
         )
     else:
         status, sols, st, par, expanded, generated = _ltmoa_kernel(
-            succ, np.stack(costs), heur, start, goal, tol, eps, int(max_labels)
+            succ, np.stack(costs), np.ascontiguousarray(heur), graph.start, graph.goal, tol, eps, int(max_labels)
         )
     if status == _TOO_MANY:
         raise FrontTooLarge(
@@ -668,12 +710,14 @@ def search(
         )
     if len(sols):
         flat, offsets = _unwind(sols, st, par)
+        flat = graph.cells_of(flat)
     else:
         flat, offsets = np.zeros(0, np.int64), np.zeros(1, np.int64)
     elapsed = time.perf_counter() - t0
 
+    turns = graph.lattice is not None
     cells = [problem.cells(flat[offsets[i] : offsets[i + 1]]) for i in range(len(sols))]
-    vectors = np.array([path_objectives(c, tables, names, problem.width) for c in cells])
+    vectors = np.array([path_objectives(c, tables, names, problem.width, turns=turns) for c in cells])
     vectors = vectors.reshape(len(sols), len(names))
     keep = np.flatnonzero(nondominated_mask(vectors, tol)) if len(vectors) else np.zeros(0, np.int64)
     keep = keep[np.lexsort(vectors[keep].T[::-1])] if len(keep) else keep
@@ -684,6 +728,8 @@ def search(
         "exact": eps == 0.0,
         "epsilon": eps,
         "method": "BOA*" if use_boa else "LTMOA*",
+        "heading_lattice": turns,
+        "states": int(succ.shape[0]),
         "labels_expanded": int(expanded),
         "labels_generated": int(generated),
         "tolerance": [float(x) for x in tol],
@@ -698,4 +744,3 @@ def search(
         extra["hypervolume"] = 0.0
         extra["reference_point"] = None
     return SearchOutput(paths=paths, expansions=int(expanded), time_s=elapsed, extra=extra)
-

@@ -10,8 +10,11 @@ drive efficiency ``eta`` and regeneration efficiency ``eta_r``:
   ``crr m g d``). When ``W < 0`` the wheels brake: no energy is spent, and ``eta_r * W`` (a
   negative number) is returned only when regeneration is switched on (``eta_r > 0``);
 * ``turn``    = ``turn_energy_j_per_rad * |dpsi|`` for the heading change between two moves
-  (added to a path's ``energy_j``; not part of the per-move ``energy`` objective, which must be
-  a function of the move alone for the Pareto search);
+  (none before the first move: the rover is placed facing it). It is part of a path's
+  ``energy_j`` and of the ``energy`` *objective*, which therefore depends on the heading of
+  arrival as well as on the move: :data:`HEADING_OBJECTIVES` names such objectives, and the
+  searches minimise them over the heading lattice of :mod:`planner.lattice`
+  (:attr:`MoveTables.turn_energy_j` holds the turn term by arrival heading and move);
 * ``incidence`` = ``max(0, n_panel . s)`` for the rover standing on ``j`` facing heading ``k``:
   the body's forward axis is the heading projected on the terrain's tangent plane at ``j``, its
   up axis the terrain normal, and the panel normal is tilted towards the rear by the panel tilt;
@@ -34,6 +37,8 @@ from planner.sun import Sun
 
 #: Objectives the multi-objective search can minimise, in the order they are documented above.
 OBJECTIVE_NAMES: tuple[str, ...] = ("length", "energy", "solar", "climb")
+#: Objectives whose move cost also depends on the heading of arrival (the turn into the move).
+HEADING_OBJECTIVES: frozenset[str] = frozenset({"energy"})
 
 
 def _incidence(normal: np.ndarray, psi: np.ndarray, rover: RoverParams, sun: Sun) -> np.ndarray:
@@ -86,7 +91,11 @@ class MoveTables:
     """Per-move cost tables of the grid graph, indexed ``[flat_cell, k]``.
 
     ``succ[i, k]`` is the successor's flat index or -1 (see :func:`planner.grid.neighbour_table`);
-    the cost tables hold the cost of that move (undefined where ``succ`` is -1).
+    the cost tables hold the cost of that move (undefined where ``succ`` is -1). ``energy`` is the
+    move's own energy, without the turn into it; ``turn_energy_j[h, k]`` is the energy of turning
+    from heading ``h`` (the previous move's ``k``) to heading ``k``: the energy *objective* of a
+    move made on arrival heading ``h`` is ``energy[i, k] + turn_energy_j[h, k]``
+    (see :meth:`turn_table`).
     """
 
     succ: np.ndarray
@@ -95,6 +104,7 @@ class MoveTables:
     climb: np.ndarray
     incidence: np.ndarray | None
     solar: np.ndarray | None
+    turn_energy_j: np.ndarray
 
     def objective(self, name: str) -> np.ndarray:
         """The ``(H*W, 8)`` cost table of one objective."""
@@ -104,6 +114,19 @@ class MoveTables:
         if table is None:
             raise InputError(f"objective {name!r} needs a sun, and this scenario has none")
         return table
+
+    def turn_table(self, name: str) -> np.ndarray | None:
+        """The ``(8, 8)`` heading-change term of objective ``name`` (arrival heading, move), or
+        ``None`` when the objective does not depend on the heading of arrival (or the term is 0)."""
+        self.objective(name)
+        if name not in HEADING_OBJECTIVES or not self.turn_energy_j.any():
+            return None
+        return self.turn_energy_j
+
+
+def turn_energy_table_j(rover: RoverParams) -> np.ndarray:
+    """``(8, 8)`` energy of turning from heading ``h`` (row) to heading ``k`` (column) of the grid moves."""
+    return np.asarray(turn_energy_j(HEADINGS_RAD[None, :] - HEADINGS_RAD[:, None], rover), dtype=float)
 
 
 def move_tables(
@@ -128,10 +151,11 @@ def move_tables(
         layers = solar_layers(costmap, rover, sun).reshape(8, h * w)
         incidence = layers[np.arange(8)[None, :], tgt]
         solar = (1.0 - incidence) * length
-    for arr in (succ, length, energy, climb, incidence, solar):
+    turn = turn_energy_table_j(rover)
+    for arr in (succ, length, energy, climb, incidence, solar, turn):
         if arr is not None:
             arr.setflags(write=False)
-    return MoveTables(succ, length, energy, climb, incidence, solar)
+    return MoveTables(succ, length, energy, climb, incidence, solar, turn)
 
 
 @dataclass(frozen=True)
@@ -240,17 +264,35 @@ def path_metrics(
     )
 
 
-def path_objectives(
-    cells: np.ndarray, tables: MoveTables, names: Sequence[str], width: int
+def path_objective_moves(
+    cells: np.ndarray, tables: MoveTables, name: str, width: int, turns: bool = True
 ) -> np.ndarray:
-    """Sum of each named per-move objective along a path: the Pareto search's cost vector.
+    """Cost of each move of a path in objective ``name``, with the turn into it when the objective
+    depends on the heading (and ``turns``): the terms the searches add, value for value."""
+    cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+    if len(cells) < 2:
+        return np.zeros(0)
+    k = path_moves(cells)
+    src = cells[:-1, 0] * width + cells[:-1, 1]
+    cost = tables.objective(name)[src, k]
+    turn = tables.turn_table(name) if turns else None
+    if turn is not None:  # the first move has no turn: + 0.0, as the lattice's start state adds
+        cost = cost + np.concatenate([[0.0], turn[k[:-1], k[1:]]])
+    return cost
+
+
+def path_objectives(
+    cells: np.ndarray, tables: MoveTables, names: Sequence[str], width: int, turns: bool = True
+) -> np.ndarray:
+    """Sum of each named objective along a path: the Pareto search's cost vector.
 
     Summed move by move in path order (``np.add.accumulate``), as the search adds them, so a
-    path's vector here and in the search agree to the last bit.
+    path's vector here and in the search agree to the last bit. ``energy`` includes the turns
+    (and so equals the path's ``energy_j`` metric up to summation order) unless ``turns`` is
+    False (the move-only energy of a search without the heading lattice).
     """
     cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
     if len(cells) < 2:
         return np.zeros(len(names))
-    k = path_moves(cells)
-    src = cells[:-1, 0] * width + cells[:-1, 1]
-    return np.array([float(np.add.accumulate(tables.objective(n)[src, k])[-1]) for n in names])
+    return np.array([float(np.add.accumulate(path_objective_moves(cells, tables, n, width, turns))[-1])
+                     for n in names])
