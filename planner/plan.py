@@ -1,7 +1,10 @@
 """One entry point for every planner: ``plan(scenario, algorithm) -> PlanResult``.
 
 Each algorithm is a function ``search(problem, **options) -> SearchOutput`` registered in
-:data:`ALGORITHMS` under its command-line name and imported lazily. A search times itself
+:data:`ALGORITHMS` under its command-line name and imported lazily. ``astar`` takes
+``cost="length"`` (default: textbook A*), ``"energy"`` (turns included, on the heading lattice),
+``"climb"`` or ``"solar"`` (:mod:`planner.min_cost`); ``pareto`` takes ``objectives``,
+``epsilon``, ``heading`` ... (:func:`planner.mosearch.search`). A search times itself
 (``time_s`` covers the search alone: no file loading, no table building, no JIT compilation).
 """
 
@@ -24,7 +27,7 @@ log = logging.getLogger(__name__)
 
 #: Command-line name -> "module:function" of each search.
 ALGORITHMS: dict[str, str] = {
-    "astar": "planner.astar:search",
+    "astar": "planner.min_cost:search",
     "astar-norm": "planner.astar_po:search_norm",
     "astar-po": "planner.astar_po:search_po",
     "astar-po-matlab": "planner.astar_po:search_po_matlab",
@@ -76,8 +79,8 @@ def plan(
     corner_cutting
         Allow diagonal moves past a blocked side cell (ignored for a prepared problem).
     **options
-        Passed to the search (e.g. ``objectives`` and ``epsilon`` for ``pareto``); an option the
-        search does not accept is an ``InputError``.
+        Passed to the search (e.g. ``cost`` for ``astar``, ``objectives`` and ``epsilon`` for
+        ``pareto``); an option the search does not accept is an ``InputError``.
 
     Returns
     -------

@@ -15,6 +15,7 @@ from planner.errors import FrontTooLarge, InputError
 from planner.mosearch import search, tolerances
 from planner.objectives import path_objectives
 from planner.plan import SearchProblem, plan, prepare
+from planner.rover import RoverParams
 from planner.scenarios import from_arrays
 
 PAIRS = [("length", "energy"), ("length", "climb"), ("energy", "climb"), ("length", "solar")]
@@ -31,7 +32,8 @@ def _tol(problem: SearchProblem, names: tuple[str, ...]) -> np.ndarray:
 def brute_force_front(problem: SearchProblem, names: tuple[str, ...], tol: np.ndarray) -> np.ndarray:
     """Cost vectors of the Pareto set, by enumerating every simple start-goal path.
 
-    Costs are summed move by move in path order from the same move tables the search uses.
+    Costs are summed move by move in path order from the same move tables the search uses, the
+    turn from the previous move added for energy.
     A partial path is abandoned once a complete path found so far is no worse in every objective
     than the partial cost plus a lower bound of the rest (per-objective Dijkstra distances to the
     goal, from scipy), so no extension of it can reach a new non-dominated vector.
@@ -39,6 +41,9 @@ def brute_force_front(problem: SearchProblem, names: tuple[str, ...], tol: np.nd
     table = problem.tables.succ
     succ = table.tolist()
     costs = [problem.tables.objective(n).tolist() for n in names]
+    # the turn from the previous move's heading (none before the first move), for energy
+    turns = [problem.tables.turn_table(n) for n in names]
+    turns = [np.zeros((9, 8)).tolist() if t is None else np.vstack([t, np.zeros(8)]).tolist() for t in turns]
     start, goal = problem.start_index, problem.goal_index
     d = len(names)
     n = table.shape[0]
@@ -54,17 +59,17 @@ def brute_force_front(problem: SearchProblem, names: tuple[str, ...], tol: np.nd
         return any(all(f[j] <= v[j] + rest[j][t] + tol[j] for j in range(d)) for f in found)
 
     on_path = {start}
-    stack = [(start, [0.0] * d, 0)]
+    stack = [(start, [0.0] * d, 0, 8)]
     while stack:
-        s, g, k = stack.pop()
+        s, g, k, prev = stack.pop()
         if k == 8:
             on_path.discard(s)
             continue
-        stack.append((s, g, k + 1))
+        stack.append((s, g, k + 1, prev))
         t = succ[s][k]
         if t < 0 or t in on_path:
             continue
-        ng = [g[j] + costs[j][s][k] for j in range(d)]
+        ng = [g[j] + (costs[j][s][k] + turns[j][prev][k]) for j in range(d)]
         if rest[0][t] == np.inf or beaten(ng, t):
             continue
         if t == goal:
@@ -72,7 +77,7 @@ def brute_force_front(problem: SearchProblem, names: tuple[str, ...], tol: np.nd
             found.append(tuple(ng))
             continue
         on_path.add(t)
-        stack.append((t, ng, 0))
+        stack.append((t, ng, 0, k))
     if start == goal:
         found = [tuple([0.0] * d)]
     return np.array(sorted(found)).reshape(-1, d)
@@ -153,7 +158,9 @@ def test_constant_objective_collapses_to_astar(names: tuple[str, ...]) -> None:
     rng = np.random.default_rng(0)  # a map whose goal is reachable (seed 3's is not)
     occ = rng.random((25, 30)) < 0.25
     occ[0, 0] = occ[-1, -1] = False
-    sc = from_arrays("flat", occ, np.zeros((25, 30)), 1.0, slope_limit=False)
+    # without turn energy, energy is proportional to length on flat ground
+    sc = from_arrays("flat", occ, np.zeros((25, 30)), 1.0, slope_limit=False,
+                     rover=RoverParams(turn_energy_j_per_rad=0.0))
     problem = prepare(sc)
     paths, front, _ = _front(problem, names)
     expected = _dijkstra_length(problem)
