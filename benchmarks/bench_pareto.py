@@ -1,12 +1,19 @@
-"""Benchmark of ``pareto`` against the plain-Python BOA* peer, on ``mars`` and a 300x300 map.
+"""Benchmark of ``pareto`` against the plain-Python BOA* peer, on ``mars`` and a 300x300 map, and
+of the heading-aware search against the cell-level one.
 
 For each map and each objective pair, (length, climb) and (length, energy), both searches run in
-the same process on the same graph (the same successor and move cost tables, the same tolerance);
+the same process on the same cell graph (``heading=False``: the same successor and move cost
+tables, the same tolerance; energy without turns);
 the fronts must be identical (same number of paths, cost vectors equal within the tolerance) and
 the ratio peer time / ``pareto`` time is printed. Both times include the backward Dijkstra
 heuristics; ``pareto``'s excludes JIT compilation (warmed first) and is the best of ``--repeat``
 runs, the peer runs once. Also printed: time per front path over one ``astar`` search on the same
 map, and the 3-objective search on ``mars``.
+
+Heading lattice: (length, energy) with the turns in the objective (``heading=True``, the default
+for energy; lattice heuristic and cell-level heuristic) against the cell-level search, time
+(best of ``--repeat``, graph building included) and labels, with their ratios; the issue's goal
+is at most 4x the cell-level time.
 
 The 300x300 map: 1 m cells, a spectral terrain (Hurst 0.8) scaled to 100 m of relief, 20 % random
 obstacles (a layout that connects the corners), start (0, 0), goal (299, 299), no slope limit.
@@ -48,13 +55,34 @@ def bench_map(seed: int = 0, size: int = 300, relief_m: float = 100.0, obstacles
 
 
 def _best_time(problem: SearchProblem, names: tuple[str, ...], repeat: int,
-               epsilon: float | None = None) -> tuple[Any, float]:
+               epsilon: float | None = None, **options: Any) -> tuple[Any, float]:
     out = None
     best = np.inf
     for _ in range(repeat):
-        out = search(problem, names, epsilon=epsilon)
+        out = search(problem, names, epsilon=epsilon, **options)
         best = min(best, out.time_s)
     return out, best
+
+
+def compare_heading(problem: SearchProblem, repeat: int) -> list[dict[str, Any]]:
+    """(length, energy) on the heading lattice (two heuristics) against the cell-level search."""
+    names = ("length", "energy")
+    cell, t_cell = _best_time(problem, names, repeat, heading=False)
+    rows = []
+    for heuristic in ("lattice", "cell"):
+        lat, t_lat = _best_time(problem, names, repeat, heading=True, heuristic=heuristic)
+        rows.append({
+            "heuristic": heuristic, "cell_s": t_cell, "lattice_s": t_lat, "time_ratio": t_lat / t_cell,
+            "cell_states": cell.extra["states"], "lattice_states": lat.extra["states"],
+            "cell_labels_expanded": cell.extra["labels_expanded"],
+            "lattice_labels_expanded": lat.extra["labels_expanded"],
+            "cell_labels_generated": cell.extra["labels_generated"],
+            "lattice_labels_generated": lat.extra["labels_generated"],
+            "labels_ratio": lat.extra["labels_expanded"] / max(cell.extra["labels_expanded"], 1),
+            "cell_front_paths": len(cell.paths), "lattice_front_paths": len(lat.paths),
+            "lattice_heuristic_s": lat.extra["heuristic_time_s"], "lattice_graph_s": lat.extra["graph_time_s"],
+        })
+    return rows
 
 
 def many_objectives(problem: SearchProblem, names: tuple[str, ...], repeat: int, astar_s: float,
@@ -68,7 +96,7 @@ def many_objectives(problem: SearchProblem, names: tuple[str, ...], repeat: int,
 
 def compare_pair(problem: SearchProblem, names: tuple[str, str], repeat: int, astar_s: float) -> dict[str, Any]:
     """``pareto`` vs the peer on one objective pair; raises AssertionError if the fronts differ."""
-    out, t_ours = _best_time(problem, names, repeat)
+    out, t_ours = _best_time(problem, names, repeat, heading=False)
     succ = np.array(problem.tables.succ)
     costs = [np.array(problem.tables.objective(n)) for n in names]
     tol = tolerances(costs, succ, problem.scenario.costmap.shape)
@@ -110,7 +138,7 @@ def run(seed: int, repeat: int, big3: bool = False) -> dict[str, Any]:
         search(problem, PAIRS[0])  # warm the kernels (JIT cache) outside the timings
         t_astar = astar_time(problem, repeat)
         rows = [compare_pair(problem, pair, repeat, t_astar) for pair in PAIRS]
-        entry: dict[str, Any] = {"astar_s": t_astar, "pairs": rows}
+        entry: dict[str, Any] = {"astar_s": t_astar, "pairs": rows, "heading": compare_heading(problem, repeat)}
         if name == "mars":
             entry["triples"] = [many_objectives(problem, names, repeat, t_astar) for names in TRIPLES]
         elif big3:
@@ -133,6 +161,17 @@ def report(result: dict[str, Any]) -> str:
             lines.append(f"{name:9} {objs:24} {r['front_paths']:6d} {r['labels_expanded']:12,d} "
                          f"{r['pareto_s']:9.4f} {'-':>8} {'-':>6} {'-':>5} {r['per_path_over_astar']:16.2f}")
         lines.append(f"{name:9} astar: {entry['astar_s'] * 1e3:.3f} ms")
+    lines.append("")
+    lines.append(f"{'map':9} {'length,energy':22} {'states':>15} {'labels exp.':>21} {'x':>5} "
+                 f"{'time s':>15} {'x':>5} {'front':>7}")
+    for name, entry in result["maps"].items():
+        for r in entry["heading"]:
+            lines.append(f"{name:9} {'lattice (h ' + r['heuristic'] + ')':22} "
+                         f"{r['cell_states']:>7,d}>{r['lattice_states']:<7,d} "
+                         f"{r['cell_labels_expanded']:>10,d}>{r['lattice_labels_expanded']:<10,d} "
+                         f"{r['labels_ratio']:5.2f} "
+                         f"{r['cell_s']:7.4f}>{r['lattice_s']:<7.4f} {r['time_ratio']:5.2f} "
+                         f"{r['cell_front_paths']:>3d}>{r['lattice_front_paths']:<3d}")
     return "\n".join(lines)
 
 

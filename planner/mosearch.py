@@ -4,9 +4,15 @@ Both searches run on the grid graph of :class:`planner.objectives.MoveTables` (`
 successor or -1; corner rule and slope limit already applied) with additive per-move objectives
 chosen by name (:data:`planner.objectives.OBJECTIVE_NAMES`).
 
-* **Heuristics**: the exact per-objective cost-to-goal of every cell from one backward Dijkstra
-  per objective (``scipy.sparse.csgraph``); they are consistent lower bounds, and cells that cannot
-  reach the goal are never generated.
+* **States**: cells when no objective depends on the heading of arrival (``length``, ``climb``,
+  ``solar``); the heading lattice of :mod:`planner.lattice` (``(cell, arrival heading)``, one start
+  and one goal state) when one does (``energy``, whose moves pay the turn into them), so a
+  path's energy objective is its ``energy_j``. The kernels are the same: they run on any
+  successor table with per-move cost tables.
+* **Heuristics**: the exact per-objective cost-to-goal of every state from one backward Dijkstra
+  per objective (``scipy.sparse.csgraph``); on the lattice, objectives without a turn term take
+  the cell-level one (exact there too) and ``energy`` a Dijkstra over the lattice. They are
+  consistent lower bounds, and states that cannot reach the goal are never generated.
 * **Two objectives: BOA*** (Hernandez et al., ICAPS 2020). An open list ordered lexicographically
   by ``(f1, f2)`` (ties by creation order, so runs are deterministic), one ``g2_min`` per cell, and
   pruning of dominated labels when they are generated and again when they are popped: a label at
@@ -34,7 +40,8 @@ chosen by name (:data:`planner.objectives.OBJECTIVE_NAMES`).
   (:func:`label_bytes` per label: 56 bytes for BOA*, 80 + 16 d for LTMOA* with d objectives).
 
 Paths come one per distinct Pareto-optimal cost vector, sorted by the first objective (then the
-others). ``time_s`` covers the heuristics and the search, not the JIT compilation (kernels are
+others). ``time_s`` covers building the search graph (the heading lattice's tables), the
+heuristics and the search, not the JIT compilation (kernels are
 compiled with ``cache=True`` and warmed on a tiny grid before the clock starts).
 """
 
@@ -660,8 +667,8 @@ def search(
         One path per distinct Pareto-optimal cost vector, sorted by the first objective;
         ``expansions`` counts expanded labels; ``extra`` holds ``objectives``, ``exact``,
         ``epsilon``, ``method``, ``heading_lattice``, ``states``, ``labels_expanded``,
-        ``labels_generated``, ``front_objectives``, ``hypervolume``, ``reference_point`` and
-        ``heuristic_time_s``.
+        ``labels_generated``, ``front_objectives``, ``hypervolume``, ``reference_point``,
+        ``heuristic_time_s`` and ``graph_time_s``.
     """
 
     tables = problem.tables
@@ -683,16 +690,18 @@ def search(
     _warm()
 
     start, goal = problem.start_index, problem.goal_index
+    t0 = time.perf_counter()
     graph = search_graph(tables, names, start, goal, heading)
+    t_graph = time.perf_counter() - t0
     succ, costs = graph.succ, list(graph.costs)
     if any((c[succ >= 0] < 0).any() for c in costs):
         raise InputError("pareto needs non-negative move costs (switch regeneration off for energy)")
     shape = problem.scenario.costmap.shape
     tol = tolerances(costs, succ, shape)
 
-    t0 = time.perf_counter()
+    t1 = time.perf_counter()
     heur = search_heuristics(graph, tables, names, heuristic == "lattice")
-    t_heur = time.perf_counter() - t0
+    t_heur = time.perf_counter() - t1
     if not np.isfinite(heur[0, graph.start]):
         status, sols, st, par, expanded, generated = _OK, np.zeros(0, np.int32), None, None, 0, 0
     elif use_boa:
@@ -734,6 +743,7 @@ def search(
         "labels_generated": int(generated),
         "tolerance": [float(x) for x in tol],
         "heuristic_time_s": t_heur,
+        "graph_time_s": t_graph,
         "front_objectives": [[float(x) for x in v] for v in front],
     }
     if len(front):
