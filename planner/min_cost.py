@@ -18,7 +18,7 @@ function ``F(D, dz)`` of the octile distance ``D`` and height difference to the 
 
 Ties on ``f`` go to the larger ``g``, then to the smaller state index; successors come in the
 grid's neighbour order. The open list and the trace-back are the ones the other searches use
-(:func:`planner.mosearch._heap_push`, :func:`planner.astar.trace_back`).
+(:func:`planner.label_heap.heap_push`, :func:`planner.astar.trace_back`).
 """
 
 from __future__ import annotations
@@ -33,15 +33,15 @@ from planner.astar import search as astar_search
 from planner.astar import trace_back
 from planner.errors import InputError
 from planner.grid import octile_distance
+from planner.label_heap import heap_pop, heap_push
 from planner.lattice import SearchGraph, search_graph
-from planner.mosearch import _heap_pop, _heap_push
 from planner.objectives import path_objectives
 from planner.problem import SearchOutput, SearchProblem
 
 #: Costs a single path can minimise (``--cost``).
 COSTS: tuple[str, ...] = ("length", "energy", "climb", "solar")
 #: Columns of an open-list row: f, -g (larger g first on equal f), state.
-_ROW = 3
+LABEL_ROW = 3
 
 
 @njit(cache=True)
@@ -56,7 +56,7 @@ def min_cost_kernel(succ, cost, heur, start, goal):  # noqa: ANN001, ANN201
     parent = np.full(n, -1, np.int64)
     done = np.zeros(n, np.bool_)
     cap = 1024
-    hp = np.empty((cap + 1, _ROW))
+    hp = np.empty((cap + 1, LABEL_ROW))
     g[start] = 0.0
     hp[0, 0] = heur[start]
     hp[0, 1] = -0.0
@@ -67,7 +67,7 @@ def min_cost_kernel(succ, cost, heur, start, goal):  # noqa: ANN001, ANN201
     while size > 0:
         g0 = -hp[0, 1]
         s = int(hp[0, 2])
-        size = _heap_pop(hp, size, _ROW, _ROW)
+        size = heap_pop(hp, size, LABEL_ROW, LABEL_ROW)
         if done[s] or g0 > g[s]:
             continue
         done[s] = True
@@ -85,13 +85,13 @@ def min_cost_kernel(succ, cost, heur, start, goal):  # noqa: ANN001, ANN201
                 parent[t] = s
                 if size == cap:
                     cap *= 2
-                    grown = np.empty((cap + 1, _ROW))
+                    grown = np.empty((cap + 1, LABEL_ROW))
                     grown[:size] = hp[:size]
                     hp = grown
                 hp[cap, 0] = ng + heur[t]
                 hp[cap, 1] = -ng
                 hp[cap, 2] = t
-                size = _heap_push(hp, size, _ROW, _ROW)
+                size = heap_push(hp, size, LABEL_ROW, LABEL_ROW)
     if not found:
         return np.empty(0, np.int64), expansions, np.inf
     return trace_back(parent, start, goal), expansions, g[goal]
