@@ -29,6 +29,8 @@ from sim.cli.common import add_scenario_arguments, exit_status, scenario_from_ar
 HELP = "plan paths on a scenario (no simulation)"
 DEFAULT_ALGORITHMS = ("astar", "astar-norm", "astar-po")
 DEFAULT_OBJECTIVES = ("length", "energy")
+#: Single objectives ``astar --cost`` minimises.
+COSTS = ("length", "energy", "climb", "solar")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -46,6 +48,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "a factor 1+E); default exact")
     parser.add_argument("--plot", type=Path, default=None, metavar="FILE.png",
                         help="draw the front in objective space and the paths on the map")
+    parser.add_argument("--cost", choices=COSTS, default=None,
+                        help="astar: the one objective to minimise (default length; energy is heading-aware: "
+                        "turns are part of it)")
 
 
 def plan_document(scenario: Scenario, results: list[PlanResult],
@@ -122,7 +127,7 @@ def print_judgements(results: list[PlanResult], judgements: dict[str, Judgement]
     table = Table(title=(f"single paths against the Pareto front ({kind}, {len(front.paths)} paths over "
                          f"{', '.join(names)}; hypervolume {front.extra['hypervolume']:.4g} w.r.t. ({ref}))"))
     table.caption = ("objective values are sums of the per-move cost tables the front was searched on "
-                     "(energy there has no turning term); worse = path minus best dominator")
+                     "(energy includes the turns, as energy_j does); worse = path minus best dominator")
     for col in ("algorithm", *names, "on front", "dominated by", "best dominator", *[f"worse {n}" for n in names],
                 "HV share"):
         table.add_column(col, justify="left" if col == "algorithm" else "right")
@@ -175,6 +180,10 @@ def run(args: argparse.Namespace) -> int:
     scenario = scenario_from_args(args)
     problem = prepare(scenario, args.corner_cutting)
     options = {"pareto": pareto_options(args, algorithms, problem)}
+    if args.cost is not None:
+        if "astar" not in algorithms:
+            raise InputError("--cost applies to the astar algorithm (add --algorithm astar)")
+        options["astar"] = {"cost": args.cost}
     if args.plot is not None:
         if args.plot.is_dir():
             raise InputError(f"cannot write the plot {args.plot}: it is a folder, give a .png file name")
