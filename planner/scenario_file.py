@@ -144,11 +144,16 @@ def _dem_options(spec: _Spec) -> tuple[str, tuple[int, int, int, int] | None, fl
     return str(file), (tuple(window) if window is not None else None), (None if math.isnan(cell) else cell)
 
 
+#: Keys of the ``[world]`` table: the simulator's ground truth (the planner only carries them).
+WORLD_KEYS = ("model", "seed", "dem_error_rms_m", "dem_error_corr_m", "roughness_rms_m", "rock_k",
+              "min_rock_diameter_m")
+
+
 def load_toml_scenario(path: Path, seed: int | None, sun_override: Sun | None,
                start: tuple[int, int] | None, goal: tuple[int, int] | None) -> Scenario:
     raw = read_toml(path, "scenario file")
     known = {"name", "map", "generator", "seed", "sun", "rover", "gravity_mps2", "start", "goal",
-             "dem"} | set(SOURCE_KEYS)
+             "dem", "world"} | set(SOURCE_KEYS)
     unknown = sorted(set(raw) - known)
     if unknown:
         raise InputError(f"scenario file {path}: unknown key(s) {', '.join(unknown)}")
@@ -231,4 +236,5 @@ def load_toml_scenario(path: Path, seed: int | None, sun_override: Sun | None,
             start=start, goal=goal, rover=rover, sun=sun, gravity_mps2=gravity,
             slope_limit=spec.flag("slope_limit", True), seed=the_seed,
         )
-    return dataclasses.replace(sc, name=name, nodata_cells=nodata_cells)
+    world = spec.table("world", known=set(WORLD_KEYS)) if "world" in spec else None
+    return dataclasses.replace(sc, name=name, nodata_cells=nodata_cells, world=world)

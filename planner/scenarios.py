@@ -112,6 +112,10 @@ class Scenario:
         Seed of the random obstacle layout (and terrain, where generated).
     nodata_cells
         Cells of a DEM with no data (unknown terrain, made obstacles); 0 for other sources.
+    world
+        The scenario file's ``[world]`` table (keys ``model``, ``seed``, ``dem_error_rms_m``,
+        ``dem_error_corr_m``, ``roughness_rms_m``, ``rock_k``, ``min_rock_diameter_m``): the
+        ground truth the simulator drives; the planner carries it and never reads it.
     """
 
     name: str
@@ -124,6 +128,7 @@ class Scenario:
     solar_criterion: bool
     seed: int
     nodata_cells: int = 0
+    world: dict[str, Any] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "start", self.costmap.check_endpoint("start", self.start))

@@ -14,7 +14,8 @@ from planner.grid import cell_to_world
 from planner.rover import MARS_GRAVITY_MPS2
 from planner.scenarios import from_arrays
 from sim.physics.episode import run_episode
-from sim.physics.scene import build_scene, elevation_at, hfield_vertices, rock_cells_near
+from sim.physics.rocks import rock_cells_near
+from sim.physics.scene import build_scene, elevation_at, hfield_vertices
 
 
 def _ground_z(m: mujoco.MjModel, x: float, y: float, top: float = 50.0) -> float:

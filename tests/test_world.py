@@ -204,13 +204,15 @@ def test_hidden_rocks_avoid_map_rocks_endpoints_and_each_other(small_mars) -> No
     assert np.allclose(rk.z_m, t.height_at(np.c_[rk.x_m, rk.y_m]))
 
 
-def test_hazard_cells_cover_every_cell_a_hazard_footprint_overlaps() -> None:
-    t, _ = flat_world([(3.0, 3.0, 0.4, 0.2), (6.5, 6.5, 0.4, 0.2), (9.5, 2.5, 0.18, 0.09)])
+def test_hazard_cells_are_the_cells_a_rover_on_their_centre_would_touch() -> None:
+    # half width 0.22 + 0.05 = 0.27 m: a rock blocks its own cell and the cells whose centre is
+    # within D/2 + 0.27 m; one that only clips four cells' corners blocks the cell of its centre
+    t, _ = flat_world([(3.0, 3.0, 0.4, 0.2), (6.5, 6.5, 0.4, 0.2), (9.5, 2.5, 0.18, 0.09), (5.5, 9.9, 0.9, 0.45)])
+    assert math.isclose(t.rover_half_width_m, 0.27)
     haz = hazard_cells(t)
-    assert set(map(tuple, np.argwhere(haz))) == {(2, 2), (2, 3), (3, 2), (3, 3), (6, 6)}
+    assert set(map(tuple, np.argwhere(haz))) == {(3, 3), (6, 6), (9, 5), (10, 5)}
     assert rock_cells(t, hazard_only=False)[2, 9]  # the drivable rock is a rock, not a hazard
-    # Rasterised at a finer grid too.
-    assert hazard_cells(t, (24, 24), 0.5).sum() == 4 + 4
+    assert hazard_cells(t, clearance_m=0.0)[10, 5] == (0.45 > 0.6)  # reach 0.45 m < 0.6 m to (10, 5)
 
 
 # --- sensing ----------------------------------------------------------------------------------

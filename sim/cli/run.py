@@ -56,6 +56,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="episodes simulated in parallel (default: min(2, CPU count))")
     parser.add_argument("--all-rocks", action="store_true",
                         help="build every rock, not only those within 3 cells of the path")
+    parser.add_argument("--world", choices=("map", "rough"), default=None,
+                        help="what the rover drives: the planner's map (map, default) or a ground truth with "
+                        "DEM error, roughness and hidden rocks (rough; default: the scenario file's [world] model)")
+    parser.add_argument("--world-seed", type=int, default=None, metavar="N",
+                        help="seed of the ground truth (default: the scenario file's, else the scenario's seed)")
 
 
 def print_table(comparisons: list[Any], title: str, stream: Any) -> None:
@@ -63,10 +68,10 @@ def print_table(comparisons: list[Any], title: str, stream: Any) -> None:
     from rich.console import Console
     from rich.table import Table
 
-    from sim.experiments.compare import TABLE_COLUMNS, table_rows
+    from sim.experiments.compare import table_columns, table_rows
 
     table = Table(title=title)
-    for col in TABLE_COLUMNS:
+    for col in table_columns(comparisons):
         table.add_column(col, justify="left" if col in ("algorithm", "outcome") else "right")
     for row in table_rows(comparisons):
         table.add_row(*row)
@@ -82,6 +87,7 @@ class _RunFiles(RunObserver):
         self.recording, self.err = recording, err
         self.plans: list[dict[str, Any]] = []
         self.comparisons: list[Any] = []
+        self.world: dict[str, Any] | None = None
         self._status: Any = None
 
     def document(self, complete: bool) -> dict[str, Any]:
@@ -89,7 +95,7 @@ class _RunFiles(RunObserver):
 
         return run_document(self.scenario, self.comparisons, plans=self.plans, complete=complete,
                             command=self.command, extra={"log_json": str(self.json_path)},
-                            recording=None if self.rrd is None else str(self.rrd))
+                            recording=None if self.rrd is None else str(self.rrd), world=self.world)
 
     def write(self, complete: bool) -> dict[str, Any]:
         from sim.recording.runfiles import write_json_atomic
@@ -97,6 +103,12 @@ class _RunFiles(RunObserver):
         doc = self.document(complete)
         write_json_atomic(self.json_path, doc)
         return doc
+
+    def world_built(self, truth: Any) -> None:
+        from sim.experiments.pipeline import world_summary
+
+        self.world = world_summary(truth)
+        self.recording.log_truth(truth)
 
     def planned(self, problem: Any, results: list[Any]) -> None:
         # every planned path (cells and predicted metrics) is in the JSON before any simulation,
@@ -139,6 +151,7 @@ def run(args: argparse.Namespace) -> int:
     from sim.recording.rrdfile import recording_path
     from sim.recording.runfiles import ensure_log_dir, run_stem
     from sim.recording.session import RunRecording, check_rerun_enabled
+    from sim.world.truth import resolve_world
 
     algorithms = check_algorithms(args.algorithm or default_algorithms())
     jobs = args.jobs if args.jobs is not None else min(2, os.cpu_count() or 1)
@@ -146,6 +159,8 @@ def run(args: argparse.Namespace) -> int:
                        max_paths=args.max_paths, jobs=jobs, model_path=args.model,
                        episode=EpisodeConfig(rock_margin_cells=None if args.all_rocks else 3))
     scenario = scenario_from_args(args)
+    world, world_seed = resolve_world(scenario, args.world, args.world_seed)
+    config = dataclasses.replace(config, world=world, world_seed=world_seed)
     if args.default_calibration:  # scenarios load the fit at their gravity; this undoes it
         top = RoverParams.default()
         rover = RoverParams.from_mapping({k: getattr(top, k) for k in FITTED}, base=scenario.rover)

@@ -20,12 +20,15 @@ SCHEMA = "rover.run/1"
 
 @dataclass(frozen=True)
 class Comparison:
-    """One planned path next to its episode."""
+    """One planned path next to its episode (and, in a ground-truth world, the same cell path's
+    predicted cost on the true ground: ``true_cost``, so that prediction error splits into map error,
+    planned minus true cost, and model error, true cost minus simulated)."""
 
     algorithm: str
     path_index: int
     planned: PathMetrics
     trace: EpisodeTrace
+    true_cost: PathMetrics | None = None
 
     @property
     def energy_rel_error(self) -> float | None:
@@ -42,7 +45,7 @@ class Comparison:
     def to_dict(self) -> dict[str, Any]:
         """The ``episodes[]`` entry of ``rover.run/1``."""
         t = self.trace
-        return {
+        out = {
             "algorithm": self.algorithm,
             "path_index": self.path_index,
             "outcome": t.outcome,
@@ -62,7 +65,28 @@ class Comparison:
             },
             "cells": [[int(r), int(c)] for r, c in t.cells],
             "recording": None,
+            **self.world_dict(),
         }
+        if self.true_cost is not None:
+            out["errors"]["energy_rel_map"], out["errors"]["energy_rel_model"] = self.error_split
+        return out
+
+    def world_dict(self) -> dict[str, Any]:
+        """What a ground-truth world adds to the episode entry (nothing when the map is the world)."""
+        out = dict(self.trace.extras)
+        if self.true_cost is not None:
+            out["true_cost"] = {"energy_j": self.true_cost.energy_j, "solar_incidence": self.true_cost.solar_incidence,
+                                "climb_m": self.true_cost.climb_m, "length_m": self.true_cost.length_m}
+        return out
+
+    @property
+    def error_split(self) -> tuple[float | None, float | None]:
+        """``(map, model)`` parts of ``energy_rel_error`` (they add up to it): planned minus true-ground
+        prediction, and true-ground prediction minus simulated, both over simulated electrical energy."""
+        e = self.trace.electrical_energy_j
+        if self.true_cost is None or e <= 0:
+            return None, None
+        return (self.planned.energy_j - self.true_cost.energy_j) / e, (self.true_cost.energy_j - e) / e
 
 
 def _fmt(value: float | None, spec: str) -> str:
@@ -74,13 +98,24 @@ TABLE_COLUMNS = ("algorithm", "k", "outcome", "length m (plan/sim)", "energy J (
                  "energy err", "incidence (plan/sim)", "inc err", "duration s", "max xtrack m", "rocks")
 
 
+#: Columns a ground-truth world adds: the same cell path's energy predicted on the true ground,
+#: the error split (map, model) and contacts with hidden hazard / drivable rocks.
+WORLD_COLUMNS = ("energy J true", "err map/model", "hazard/drivable")
+
+
+def table_columns(comparisons: list[Comparison]) -> tuple[str, ...]:
+    """:data:`TABLE_COLUMNS`, plus :data:`WORLD_COLUMNS` when an episode drove a ground truth."""
+    return TABLE_COLUMNS + (WORLD_COLUMNS if any(c.true_cost is not None for c in comparisons) else ())
+
+
 def table_rows(comparisons: list[Comparison]) -> list[tuple[str, ...]]:
-    """One row of strings per comparison, in :data:`TABLE_COLUMNS` order."""
+    """One row of strings per comparison, in :func:`table_columns` order."""
+    world = any(c.true_cost is not None for c in comparisons)
     rows = []
     for c in comparisons:
         t = c.trace
         err = c.energy_rel_error
-        rows.append((
+        row: tuple[str, ...] = (
             c.algorithm, str(c.path_index), t.outcome,
             f"{c.planned.length_m:.1f} / {t.distance_m:.1f}",
             f"{c.planned.energy_j:.0f} / {t.electrical_energy_j:.0f}",
@@ -88,15 +123,23 @@ def table_rows(comparisons: list[Comparison]) -> list[tuple[str, ...]]:
             f"{_fmt(c.planned.solar_incidence, '.3f')} / {_fmt(t.solar_incidence_distance, '.3f')}",
             _fmt(c.incidence_error, "+.3f"),
             f"{t.duration_s:.0f}", f"{t.max_cross_track_m:.2f}", str(t.rock_contacts),
-        ))
+        )
+        if world:
+            split = c.error_split
+            row += (
+                "-" if c.true_cost is None else f"{c.true_cost.energy_j:.0f}",
+                " / ".join("-" if v is None else f"{100 * v:+.1f}%" for v in split),
+                f"{t.extras.get('hazard_contacts', '-')} / {t.extras.get('drivable_contacts', '-')}",
+            )
+        rows.append(row)
     return rows
 
 
 def summary_markdown(scenario: Scenario, comparisons: list[Comparison]) -> str:
     """A markdown table of planned vs simulated (for the recording's ``summary``)."""
     lines = [f"# {scenario.name} (seed {scenario.seed})", "",
-             "| " + " | ".join(TABLE_COLUMNS) + " |",
-             "|" + "---|" * len(TABLE_COLUMNS)]
+             "| " + " | ".join(table_columns(comparisons)) + " |",
+             "|" + "---|" * len(table_columns(comparisons))]
     lines += ["| " + " | ".join(r) + " |" for r in table_rows(comparisons)]
     return "\n".join(lines) + "\n"
 
@@ -110,8 +153,10 @@ def run_document(
     command: str | None = None,
     extra: dict[str, Any] | None = None,
     recording: str | None = None,
+    world: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """The ``rover.run/1`` document (see the README): scenario, grid, gravity, sun and episodes."""
+    """The ``rover.run/1`` document (see the README): scenario, grid, gravity, sun and episodes
+    (and ``world`` for a ground-truth world)."""
     cm = scenario.costmap
     sun = scenario.sun
     doc: dict[str, Any] = {
@@ -130,6 +175,8 @@ def run_document(
         "episodes": [dict(c.to_dict(), recording=recording) for c in comparisons],
         "recording": recording,
     }
+    if world is not None:
+        doc["world"] = world
     if extra:
         doc.update(extra)
     return doc

@@ -21,7 +21,8 @@ from typing import Any
 
 import numpy as np
 
-from planner.objectives import PathMetrics
+from planner.costmap import Costmap
+from planner.objectives import PathMetrics, path_metrics
 from planner.pareto import Judgement, judge_results
 from planner.plan import PlanResult, SearchProblem, check_algorithms, plan_all, prepare
 from planner.scenarios import Scenario
@@ -29,6 +30,8 @@ from sim.experiments.compare import Comparison
 from sim.experiments.workers import EpisodePool
 from sim.physics.episode import EpisodeConfig
 from sim.physics.trace import EpisodeTrace
+from sim.world.rocks import hazard_rocks_per_100m2
+from sim.world.truth import GroundTruth, WorldParams, build_ground_truth, truth_elevation_cells
 
 
 @dataclass(frozen=True)
@@ -55,6 +58,10 @@ class RunConfig:
         Rover MJCF model (``None``: ``models/rover.xml``).
     jobs
         Episodes simulated in parallel (worker processes when above 1).
+    world, world_seed
+        The world the rover drives: ``None`` or model ``map`` -- the planner's map itself; model
+        ``rough`` -- a ground truth drawn from the seed (:func:`sim.world.truth.build_ground_truth`):
+        the planner still plans on the map, the rover drives the truth.
     """
 
     algorithms: tuple[str, ...]
@@ -66,6 +73,8 @@ class RunConfig:
     episode: EpisodeConfig | None = None
     model_path: Path | None = None
     jobs: int = 1
+    world: WorldParams | None = None
+    world_seed: int = 0
 
     def __post_init__(self) -> None:
         from planner.errors import InputError
@@ -78,6 +87,9 @@ class RunConfig:
 
 class RunObserver:
     """Receives a run's progress; every method is a no-op here, override what you need."""
+
+    def world_built(self, truth: GroundTruth) -> None:
+        """The ground truth was drawn (only for a ``rough`` world, before planning)."""
 
     def planned(self, problem: SearchProblem, results: list[PlanResult]) -> None:
         """Every algorithm has planned (before any simulation)."""
@@ -97,6 +109,7 @@ class RunOutcome:
     results: tuple[PlanResult, ...]
     judgements: Mapping[str, Judgement]
     comparisons: tuple[Comparison, ...]
+    truth: GroundTruth | None = None
 
     @property
     def scenario(self) -> Scenario:
@@ -136,27 +149,50 @@ def run_pipeline(scenario: Scenario, config: RunConfig, observer: RunObserver | 
     """
     observer = observer or RunObserver()
     algorithms = check_algorithms(list(config.algorithms))
+    truth = None
+    if config.world is not None and config.world.model == "rough":
+        truth = build_ground_truth(scenario, config.world, config.world_seed)
+        observer.world_built(truth)
     problem = prepare(scenario, config.corner_cutting)
     results = plan_all(problem, algorithms, {k: dict(v) for k, v in config.options.items()})
     judgements = judge_results(problem, results) if config.judge else {}
     observer.planned(problem, results)
     comparisons: list[Comparison] = []
     if config.simulate:
-        comparisons = _simulate(scenario, results, config, observer)
-    return RunOutcome(problem, tuple(results), judgements, tuple(comparisons))
+        comparisons = _simulate(scenario, results, config, observer, truth)
+    return RunOutcome(problem, tuple(results), judgements, tuple(comparisons), truth)
+
+
+def world_summary(truth: GroundTruth) -> dict[str, Any]:
+    """The ``world`` object of ``rover.run/1`` for a ground-truth world."""
+    p = truth.params
+    rk = truth.rocks
+    return {"model": p.model, "seed": truth.seed, "dem_error_rms_m": p.dem_error_rms_m,
+            "dem_error_corr_m": p.dem_error_corr_m, "roughness_rms_m": p.roughness_rms_m, "rock_k": p.rock_k,
+            "min_rock_diameter_m": p.min_rock_diameter_m, "vertex_spacing_m": truth.spacing_m,
+            "hidden_rocks": int(len(rk.diameter_m)), "hazard_rocks": int(np.count_nonzero(rk.hazard)),
+            "step_limit_m": truth.step_limit_m,
+            "hazard_rocks_per_100m2": hazard_rocks_per_100m2(truth)}
+
+
+def true_costmap(scenario: Scenario, truth: GroundTruth) -> Costmap:
+    """The map's cells with the ground truth's elevation at their centres (for ``true_cost``)."""
+    cm = scenario.costmap
+    return Costmap(cm.cell_size_m, cm.obstacle, truth_elevation_cells(truth), cm.max_slope_deg)
 
 
 def _simulate(scenario: Scenario, results: list[PlanResult], config: RunConfig,
-              observer: RunObserver) -> list[Comparison]:
+              observer: RunObserver, truth: GroundTruth | None) -> list[Comparison]:
     todo = [(r.algorithm, k, p) for r in results
             for k, p in enumerate(r.paths if config.max_paths is None else r.paths[: config.max_paths])]
     episode = config.episode or EpisodeConfig()
     distinct = {p.cells for _, _, p in todo}
     pool = EpisodePool(min(config.jobs, len(distinct)))
     comparisons: list[Comparison] = []
+    true_map = true_costmap(scenario, truth) if truth is not None else None
     try:
         for alg, k, p in todo:
-            pool.submit(p.cells, (scenario, np.array(p.cells), alg, k, episode, config.model_path))
+            pool.submit(p.cells, (scenario, np.array(p.cells), alg, k, episode, config.model_path, truth))
         done: dict[tuple[tuple[int, int], ...], EpisodeTrace] = {}
         for index, (alg, k, p) in enumerate(todo):
             trace = done.get(p.cells)
@@ -165,7 +201,9 @@ def _simulate(scenario: Scenario, results: list[PlanResult], config: RunConfig,
                 trace = done[p.cells] = pool.result(p.cells)
             else:
                 trace = relabel(trace, alg, k)
-            comparisons.append(Comparison(alg, k, p, trace))
+            true_cost = None if true_map is None else path_metrics(
+                np.array(p.cells), true_map, scenario.rover, scenario.sun, scenario.gravity_mps2)
+            comparisons.append(Comparison(alg, k, p, trace, true_cost))
             observer.simulated(index, comparisons[-1])
         pool.close()
     finally:

@@ -29,6 +29,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
@@ -40,6 +41,9 @@ from sim.physics import meters
 from sim.physics.controller import ControllerParams, PathFollower
 from sim.physics.scene import WHEELS, Scene, build_scene
 from sim.physics.trace import EpisodeTrace
+
+if TYPE_CHECKING:
+    from sim.world.truth import GroundTruth
 
 
 @dataclass(frozen=True)
@@ -88,6 +92,7 @@ def run_episode(
     config: EpisodeConfig | None = None,
     model_path: Path | str | None = None,
     crr: float | None = None,
+    truth: GroundTruth | None = None,
 ) -> EpisodeTrace:
     """Build the scene of ``cells`` on ``scenario`` and drive it; see the module docstring.
 
@@ -105,6 +110,9 @@ def run_episode(
         Rover MJCF override.
     crr
         Rolling resistance of the wheel contacts (default: the model file's).
+    truth
+        The ground-truth world to drive (``None``: the map is the world); see
+        :func:`sim.physics.scene.build_scene`.
 
     Raises
     ------
@@ -114,7 +122,7 @@ def run_episode(
     config = config or EpisodeConfig()
     scene = build_scene(scenario, cells, model_path=model_path,
                         rock_margin_cells=config.rock_margin_cells, timestep_s=config.timestep_s,
-                        crr=crr)
+                        crr=crr, truth=truth)
     return simulate(scene, scenario, algorithm, path_index, config)
 
 
@@ -257,7 +265,13 @@ def _trace(
     vel = samples[:, ix["velocity"]] if n else np.zeros((0, 3))
     speed = np.hypot(vel[:, 0], vel[:, 1])
     contact = samples[:, ix["rock_contact"]][:, 0] > 0 if n else np.zeros(0, dtype=bool)
-    contacts = int(np.count_nonzero(contact[1:] & ~contact[:-1]) + (1 if n and contact[0] else 0))
+    contacts = _onsets(contact)
+    extras: dict[str, Any] = {}
+    for key, sensor in (("hazard_contacts", "hazard_contact"), ("drivable_contacts", "drivable_contact")):
+        if sensor in ix:
+            extras[key] = _onsets(samples[:, ix[sensor]][:, 0] > 0 if n else np.zeros(0, dtype=bool))
+    if extras.get("hazard_contacts") and outcome != "reached":
+        reason += f" ({extras['hazard_contacts']} contact(s) with hidden hazard rocks)"
     planned_cum, planned_inc = _planned_series(scenario, scene.cells)
     follower_s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(wp, axis=0).T))]) if len(wp) > 1 \
         else np.zeros(1)
@@ -309,5 +323,11 @@ def _trace(
         rock_contacts=contacts,
         max_tilt_deg=float(tilt.max()) if n else 0.0,
         series=series,
+        extras=extras,
     )
+
+
+def _onsets(flag: np.ndarray) -> int:
+    """Number of times a 0/1 series switches on (a contact counted once however long it lasts)."""
+    return int(np.count_nonzero(flag[1:] & ~flag[:-1]) + (1 if len(flag) and flag[0] else 0))
 

@@ -18,8 +18,10 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -30,6 +32,10 @@ from planner.grid import HEADINGS_RAD, cell_to_world
 from planner.objectives import path_moves
 from planner.rover import RoverParams
 from planner.scenarios import Scenario
+from sim.physics.rocks import add_contact_sensors, add_hidden_rocks, add_map_rocks, near_path
+
+if TYPE_CHECKING:
+    from sim.world.truth import GroundTruth
 
 #: Default rover model file (``sim.MODELS_DIR / "rover.xml"``; spelled from ``__file__`` because the
 #: editable install makes ``sim`` a namespace package outside the repository root, where
@@ -39,8 +45,6 @@ ROVER_XML = Path(__file__).resolve().parents[2] / "models" / "rover.xml"
 WHEELS = ("fl", "fr", "rl", "rr")
 REQUIRED_SENSORS = ("position", "orientation", "panel_normal", "velocity", "gyro",
                     *(f"torque_{w}" for w in WHEELS), *(f"omega_{w}" for w in WHEELS))
-ROCK_HALF_WIDTH_CELLS = 0.4
-ROCK_HEIGHT_M = 0.35
 #: Height of the rover's body origin (the axles) above the terrain when it is dropped at the start.
 DROP_CLEARANCE_M = 0.03
 
@@ -116,19 +120,6 @@ def hfield_vertices(elevation_m: np.ndarray, cell_size_m: float, upsample: int) 
     return elevation_at(elevation_m, cell_size_m, np.stack([xx, yy], axis=-1))
 
 
-def rock_cells_near(obstacle: np.ndarray, cells: np.ndarray, margin_cells: int | None) -> np.ndarray:
-    """Obstacle cells within ``margin_cells`` (Chebyshev) of the path; all of them for ``None``."""
-    obstacle = np.asarray(obstacle, dtype=bool)
-    if margin_cells is None:
-        return np.argwhere(obstacle)
-    near = np.zeros_like(obstacle)
-    cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
-    near[cells[:, 0], cells[:, 1]] = True
-    if margin_cells > 0:  # (scipy dilates until nothing changes for iterations=0)
-        near = ndimage.binary_dilation(near, np.ones((3, 3), dtype=bool), iterations=int(margin_cells))
-    return np.argwhere(obstacle & near)
-
-
 @dataclass(frozen=True, eq=False)
 class Scene:
     """A compiled episode world and the indices the episode runner reads.
@@ -151,6 +142,12 @@ class Scene:
         Indices into ``WHEELS`` of the left (+y) and right wheels.
     sun_direction
         Unit vector towards the sun, or ``None``.
+    map_size_m
+        Width (x) and height (y) of the map.
+    truth
+        The ground-truth world driven (``None``: the map is the world).
+    hidden_rocks
+        Indices into ``truth.rocks`` of the hidden rocks built.
     """
 
     model: mujoco.MjModel
@@ -164,6 +161,8 @@ class Scene:
     right_wheels: tuple[int, ...]
     sun_direction: np.ndarray | None
     map_size_m: tuple[float, float]
+    truth: GroundTruth | None = None
+    hidden_rocks: np.ndarray | None = None
 
     def drive(self, ctrl: np.ndarray, left_radps: float, right_radps: float) -> None:
         """Set the wheel actuators' velocity targets in ``ctrl`` (``data.ctrl``): skid steering."""
@@ -182,6 +181,7 @@ def build_scene(
     timestep_s: float | None = None,
     crr: float | None = None,
     rover: RoverParams | None = None,
+    truth: GroundTruth | None = None,
 ) -> Scene:
     """Build and compile the world of one episode.
 
@@ -204,6 +204,10 @@ def build_scene(
         Rolling-resistance coefficient of the wheel contacts (default: the file's).
     rover
         Parameters giving the wheel radius (default: the scenario's).
+    truth
+        A ground-truth world to drive instead of the map (:mod:`sim.world.truth`): its fine height
+        grid is the heightfield (``upsample`` is then the truth's) and its hidden rocks near the path
+        are built (:func:`sim.physics.rocks.add_hidden_rocks`); ``None``: the map is the world.
 
     Raises
     ------
@@ -223,12 +227,24 @@ def build_scene(
     s = cm.cell_size_m
     rover_spec = load_rover_spec(model_path)
     spec = _world_spec(rover_spec, scenario, timestep_s)
-    verts = hfield_vertices(cm.elevation_m, s, upsample)
+    if truth is not None:
+        verts, upsample = np.asarray(truth.height_m, dtype=float), truth.upsample
+    else:
+        verts = hfield_vertices(cm.elevation_m, s, upsample)
     zmin, zrange = _add_terrain(spec, verts, (w * s, h * s))
-    rock_cells = rock_cells_near(cm.obstacle, cells, rock_margin_cells)
-    _add_rocks(spec, verts, rock_cells, s, upsample, zmin)
+    near = near_path(cm.shape, cells, rock_margin_cells)
+    rock_cells = np.argwhere(np.asarray(cm.obstacle, dtype=bool) & near)
+    add_map_rocks(spec, verts, rock_cells, s, upsample, zmin)
+    hidden = add_hidden_rocks(spec, truth, near, zmin) if truth is not None else np.zeros(0, dtype=np.int64)
     sun = _add_sun(spec, scenario, (w * s, h * s), zmin + zrange)
-    start_xyz, yaw = _add_rover(spec, rover_spec, scenario, cells, rover, crr)
+    if truth is not None:
+        def ground(xy: np.ndarray) -> np.ndarray:
+            return truth.height_at(xy)
+    else:
+        def ground(xy: np.ndarray) -> np.ndarray:
+            return elevation_at(cm.elevation_m, s, xy)
+    start_xyz, yaw = _add_rover(spec, rover_spec, scenario, cells, rover, crr, ground)
+    add_contact_sensors(spec, ("rocks",) if truth is None else ("rocks", "hazard_rocks", "drivable_rocks"))
     try:
         model = spec.compile()
     except ValueError as exc:
@@ -236,7 +252,7 @@ def build_scene(
     sensor, act, left, right = _rover_indices(model)
     return Scene(model=model, cells=cells, rock_cells=rock_cells, start_xyz=start_xyz, start_yaw_rad=yaw,
                  sensor=sensor, wheel_actuators=act, left_wheels=left, right_wheels=right,
-                 sun_direction=sun, map_size_m=(w * s, h * s))
+                 sun_direction=sun, map_size_m=(w * s, h * s), truth=truth, hidden_rocks=hidden)
 
 
 def _world_spec(rover_spec: mujoco.MjSpec, scenario: Scenario, timestep_s: float | None) -> mujoco.MjSpec:
@@ -275,24 +291,6 @@ def _add_terrain(spec: mujoco.MjSpec, verts: np.ndarray, size_m: tuple[float, fl
     return zmin, zrange
 
 
-def _add_rocks(spec: mujoco.MjSpec, verts: np.ndarray, rock_cells: np.ndarray, cell_size_m: float,
-               upsample: int, zmin: float) -> None:
-    """One box per map rock cell in the body ``rocks`` (sunk 0.1 m, :data:`ROCK_HEIGHT_M` above the
-    cell's highest vertex), so that one contact sensor counts rover-rock contacts."""
-    rocks = spec.worldbody.add_body(name="rocks")
-    sub = upsample
-    centres = cell_to_world(rock_cells, cell_size_m).reshape(-1, 2)
-    half = ROCK_HALF_WIDTH_CELLS * cell_size_m
-    for (r, c), (x, y) in zip(rock_cells, centres, strict=True):
-        patch = verts[r * sub : (r + 1) * sub + 1, c * sub : (c + 1) * sub + 1]
-        lo, hi = float(patch.min()) - 0.1, float(patch.max()) + ROCK_HEIGHT_M
-        rocks.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, pos=[float(x), float(y), (lo + hi) / 2],
-                       size=[half, half, (hi - lo) / 2], rgba=[0.35, 0.30, 0.28, 1.0])
-    if len(rock_cells) == 0:  # keep the body (and the contact sensor) valid
-        rocks.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.01], pos=[-10.0, -10.0, zmin - 10.0],
-                       contype=0, conaffinity=0)
-
-
 def _add_sun(spec: mujoco.MjSpec, scenario: Scenario, size_m: tuple[float, float], top_m: float) -> np.ndarray | None:
     """A directional light from the sun (straight down without one); returns the sun direction."""
     sun = scenario.sun.direction if scenario.sun is not None else None
@@ -304,9 +302,10 @@ def _add_sun(spec: mujoco.MjSpec, scenario: Scenario, size_m: tuple[float, float
 
 
 def _add_rover(spec: mujoco.MjSpec, rover_spec: mujoco.MjSpec, scenario: Scenario, cells: np.ndarray,
-               rover: RoverParams, crr: float | None) -> tuple[np.ndarray, float]:
+               rover: RoverParams, crr: float | None, ground: Callable[[np.ndarray], np.ndarray],
+               ) -> tuple[np.ndarray, float]:
     """Attach the rover at the start, facing the first move, dropped just clear of the ground under
-    its wheels; add the rover-rock contact sensor. Returns the start position and yaw."""
+    its wheels (``ground(xy)``: heights at world points). Returns the start position and yaw."""
     cm = scenario.costmap
     s = cm.cell_size_m
     start_xy = cell_to_world(cells[0], s)
@@ -316,8 +315,8 @@ def _add_rover(spec: mujoco.MjSpec, rover_spec: mujoco.MjSpec, scenario: Scenari
     hx, hy = rover.wheelbase_m / 2, rover.track_m / 2
     wheels_xy = np.array([[start_xy[0] + c * dx - sn * dy, start_xy[1] + sn * dx + c * dy]
                           for dx in (-hx, hx) for dy in (-hy, hy)])
-    ground = float(np.max(elevation_at(cm.elevation_m, s, np.vstack([wheels_xy, start_xy]))))
-    z0 = ground + rover.wheel_radius_m + DROP_CLEARANCE_M
+    top = float(np.max(ground(np.vstack([wheels_xy, start_xy]))))
+    z0 = top + rover.wheel_radius_m + DROP_CLEARANCE_M
     if crr is not None:
         for g in rover_spec.geoms:
             if g.type == mujoco.mjtGeom.mjGEOM_CYLINDER and g.name.startswith("wheel"):
@@ -327,9 +326,6 @@ def _add_rover(spec: mujoco.MjSpec, rover_spec: mujoco.MjSpec, scenario: Scenari
     frame = spec.worldbody.add_frame(pos=[float(start_xy[0]), float(start_xy[1]), z0],
                                      quat=[math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
     spec.attach(rover_spec, prefix="rover/", frame=frame)
-    spec.add_sensor(name="rock_contact", type=mujoco.mjtSensor.mjSENS_CONTACT,
-                    objtype=mujoco.mjtObj.mjOBJ_XBODY, objname="rover/rover",
-                    reftype=mujoco.mjtObj.mjOBJ_BODY, refname="rocks", intprm=[1, 0, 1])
     return np.array([start_xy[0], start_xy[1], z0]), yaw
 
 

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 #: Episode outcomes.
-OUTCOMES = ("reached", "tipped", "stuck", "timeout", "left-map", "unstable")
+OUTCOMES = ("reached", "tipped", "stuck", "timeout", "left-map", "unstable", "blocked")
 
 
 @dataclass(frozen=True, eq=False)
@@ -26,6 +26,10 @@ class EpisodeTrace:
     (cumulative), ``planned_energy_j`` (cumulative prediction at the same progress along the
     path), ``incidence`` (simulated panel incidence), ``planned_incidence``, ``speed_mps``,
     ``cross_track_m``.
+
+    ``extras`` holds what a ground-truth world adds to the episode (``hazard_contacts``,
+    ``drivable_contacts``; with replanning the replans, sensed cells, executed cells, ...); it is
+    empty when the map is the world, so such an episode's JSON is what it always was.
     """
 
     algorithm: str
@@ -44,6 +48,7 @@ class EpisodeTrace:
     rock_contacts: int
     max_tilt_deg: float
     series: dict[str, np.ndarray] = field(default_factory=dict)
+    extras: dict[str, Any] = field(default_factory=dict)
 
     def summary(self) -> dict[str, Any]:
         """The ``simulated`` object of ``rover.run/1``."""

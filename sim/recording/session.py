@@ -47,6 +47,7 @@ from sim.recording.blueprint import blueprint
 from sim.recording.rrdfile import package_version
 from sim.recording.runfiles import ensure_log_dir
 from sim.recording.series import episode_name, log_episode
+from sim.recording.truth import log_truth
 from sim.recording.world import log_world
 
 if TYPE_CHECKING:
@@ -55,6 +56,7 @@ if TYPE_CHECKING:
     from planner.plan import PlanResult
     from planner.scenarios import Scenario
     from sim.physics.trace import EpisodeTrace
+    from sim.world.truth import GroundTruth
 
 #: Values of the ``RERUN`` environment variable that make the SDK drop all logging.
 RERUN_OFF_VALUES = ("off", "0", "false")
@@ -180,6 +182,11 @@ class RunRecording:
         """Log the static world (:func:`sim.recording.world.log_world`): terrain, rocks, sun, plans."""
         if self._rec is not None:
             log_world(self._rec, self._scenario, results, self._algorithms)
+
+    def log_truth(self, truth: GroundTruth) -> None:
+        """Log the ground truth the rover drives (:func:`sim.recording.truth.log_truth`)."""
+        if self._rec is not None:
+            log_truth(self._rec, truth)
 
     def log_episode(self, index: int, trace: EpisodeTrace) -> None:
         """Log one simulated episode (:func:`sim.recording.series.log_episode`).

@@ -212,18 +212,47 @@ def _mark_discs(mask: np.ndarray, s: float, x: np.ndarray, y: np.ndarray, r: np.
                     mask[row, col] = True
 
 
-def hazard_cells(truth: GroundTruth, shape: tuple[int, int] | None = None,
-                 cell_size_m: float | None = None) -> np.ndarray:
-    """The omniscient hazard map: cells overlapped by the footprint of a hazard rock.
+@numba.njit(cache=True)
+def _mark_reach(mask: np.ndarray, s: float, x: np.ndarray, y: np.ndarray, reach: np.ndarray) -> None:
+    """Mark the cell holding each point and every cell whose centre lies within ``reach`` of it."""
+    h, w = mask.shape
+    for n in range(x.shape[0]):
+        row0, col0 = int(math.floor(y[n] / s)), int(math.floor(x[n] / s))
+        if 0 <= row0 < h and 0 <= col0 < w:
+            mask[row0, col0] = True
+        c0 = max(int(math.floor((x[n] - reach[n]) / s - 0.5)), 0)
+        c1 = min(int(math.ceil((x[n] + reach[n]) / s - 0.5)), w - 1)
+        r0 = max(int(math.floor((y[n] - reach[n]) / s - 0.5)), 0)
+        r1 = min(int(math.ceil((y[n] + reach[n]) / s - 0.5)), h - 1)
+        for row in range(r0, r1 + 1):
+            for col in range(c0, c1 + 1):
+                dx = (col + 0.5) * s - x[n]
+                dy = (row + 0.5) * s - y[n]
+                if dx * dx + dy * dy < reach[n] * reach[n]:
+                    mask[row, col] = True
+
+
+def hazard_cells(truth: GroundTruth, clearance_m: float | None = None) -> np.ndarray:
+    """The omniscient hazard map: the cells a rover driving through cell centres cannot use.
+
+    A hazard rock blocks the cell that holds its centre and every cell whose centre lies within
+    ``D / 2 + clearance_m`` of it (the rover's half width: a rover on that centre would touch it).
+    A rock that only clips a cell's corner leaves the cell free, as it leaves the rover's track.
 
     Parameters
     ----------
     truth
         The ground truth.
-    shape, cell_size_m
-        Grid to rasterise on (default: the truth's planner grid).
+    clearance_m
+        Half the rover's width (default: :attr:`GroundTruth.rover_half_width_m`).
     """
-    return rock_cells(truth, shape, cell_size_m, hazard_only=True)
+    rover = truth.rover_half_width_m if clearance_m is None else float(clearance_m)
+    rk = truth.rocks
+    sel = np.flatnonzero(rk.hazard)
+    mask = np.zeros(truth.shape, dtype=bool)
+    if len(sel):
+        _mark_reach(mask, truth.cell_size_m, rk.x_m[sel], rk.y_m[sel], 0.5 * rk.diameter_m[sel] + rover)
+    return mask
 
 
 def rock_area_fraction(truth: GroundTruth, min_diameter_m: float = 0.0, hazard_only: bool = False) -> float:

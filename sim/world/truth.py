@@ -147,7 +147,7 @@ class WorldParams:
     dem_error_corr_m: float = 5.0
     roughness_rms_m: float = 0.02
     vertex_spacing_m: float = 0.25
-    rock_k: float = 0.05
+    rock_k: float = 0.02
     min_rock_diameter_m: float = 0.1
     max_rock_diameter_m: float | None = None
     rock_height_ratio: float = 0.5
@@ -185,15 +185,16 @@ class WorldParams:
 
     @classmethod
     def mars(cls, **overrides: object) -> WorldParams:
-        """HiRISE-like: DEM error 0.25 m RMS correlated over 5 m, 2 cm roughness, k = 0.05."""
+        """HiRISE-like: DEM error 0.25 m RMS correlated over 5 m, 2 cm roughness, k = 0.02 (the goal of
+        ``mars`` stays reachable on 7 of world seeds 0-9 once hazards are known; 0 of 10 at 0.05)."""
         return cls(**{"model": "rough", "dem_error_rms_m": 0.25, "dem_error_corr_m": 5.0,
-                      "roughness_rms_m": 0.02, "rock_k": 0.05, **overrides})
+                      "roughness_rms_m": 0.02, "rock_k": 0.02, **overrides})
 
     @classmethod
     def paper_sim(cls, **overrides: object) -> WorldParams:
-        """Scaled to paper-sim's 1 m relief on 20x18 m: error 0.05 m over 3 m, 1 cm roughness."""
+        """Scaled to paper-sim's 1 m relief on 20x18 m: error 0.05 m over 3 m, 1 cm roughness, k = 0.02."""
         return cls(**{"model": "rough", "dem_error_rms_m": 0.05, "dem_error_corr_m": 3.0,
-                      "roughness_rms_m": 0.01, "rock_k": 0.05, **overrides})
+                      "roughness_rms_m": 0.01, "rock_k": 0.02, **overrides})
 
     @classmethod
     def for_scenario(cls, scenario: Scenario, **overrides: object) -> WorldParams:
@@ -201,6 +202,39 @@ class WorldParams:
         if scenario.name.startswith("paper-sim"):
             return cls.paper_sim(**overrides)
         return cls.mars(**overrides)
+
+
+def resolve_world(scenario: Scenario, model: str | None = None, seed: int | None = None
+                  ) -> tuple[WorldParams | None, int]:
+    """The world a run drives: the scenario's ``[world]`` table under the command line's overrides.
+
+    Parameters
+    ----------
+    scenario
+        Its ``world`` table (from a ``.toml`` scenario file) gives the model, the seed and any
+        parameter; the defaults are :meth:`WorldParams.for_scenario`'s.
+    model
+        ``map`` or ``rough`` (``--world``); default: the table's ``model``, else ``map``.
+    seed
+        World seed (``--world-seed``); default: the table's ``seed``, else the scenario's seed.
+
+    Returns
+    -------
+    tuple
+        ``(None, seed)`` for the ``map`` world, else the parameters and the seed.
+    """
+    table = dict(scenario.world or {})
+    model = model if model is not None else str(table.pop("model", "map"))
+    table.pop("model", None)
+    world_seed = seed if seed is not None else table.pop("seed", scenario.seed)
+    table.pop("seed", None)
+    if isinstance(world_seed, bool) or not isinstance(world_seed, int) or world_seed < 0:
+        raise InputError(f"world seed must be a non-negative integer, got {world_seed!r}")
+    if model not in MODELS:
+        raise InputError(f"world model must be one of {', '.join(MODELS)}, got {model!r}")
+    if model == "map":
+        return None, int(world_seed)
+    return WorldParams.for_scenario(scenario, **table), int(world_seed)
 
 
 @dataclass(frozen=True, eq=False)
@@ -226,6 +260,10 @@ class GroundTruth:
     start, goal
         Cells kept free of hidden rocks.
     step_limit_m
+        Drivable step limit (m): taller rocks are hazards.
+    rover_half_width_m
+        Half the rover's width, half the track plus half a wheel radius (m): how close to a cell
+        centre a hazard rock blocks the cell (:func:`hazard_cells`).
         Drivable step limit ``min(wheel radius, chassis clearance)``.
     rocks_dropped
         Rocks drawn that found no place (see the module docstring).
@@ -248,6 +286,7 @@ class GroundTruth:
     start: tuple[int, int]
     goal: tuple[int, int]
     step_limit_m: float
+    rover_half_width_m: float
     rocks_dropped: int
     free_area_m2: float
 
@@ -375,6 +414,7 @@ def build_ground_truth(
         params=params, seed=int(seed), shape=shape, cell_size_m=s, upsample=up, spacing_m=sp,
         height_m=height, orbital_m=orbital, dem_error_m=err, roughness_m=rgh, rocks=rocks,
         obstacle=np.array(cm.obstacle, dtype=bool), start=start, goal=goal, step_limit_m=limit,
+        rover_half_width_m=0.5 * scenario.rover.track_m + 0.5 * scenario.rover.wheel_radius_m,
         rocks_dropped=dropped, free_area_m2=free_area,
     )
 
@@ -387,7 +427,8 @@ def truth_elevation_cells(truth: GroundTruth) -> np.ndarray:
 
 
 __all__ = [
-    "DRIVABLE", "HAZARD", "GroundTruth", "Rocks", "WorldParams", "build_ground_truth", "surface_height",
+    "DRIVABLE", "HAZARD", "GroundTruth", "resolve_world", "Rocks", "WorldParams", "build_ground_truth",
+    "surface_height",
     "cumulative_area_fraction",
     "dem_error_field", "drivable_step_limit_m", "golombek_q", "hazard_cell_fraction", "hazard_cells",
     "hazard_rocks_per_100m2", "orbital_vertices", "rock_area_fraction", "rock_cells", "rock_number_density",
