@@ -53,29 +53,33 @@ ground truth's full hazard map).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from planner.dstar_lite import DStarLite
-from planner.errors import FrontTooLarge, InputError
+from planner.errors import InputError
 from planner.grid import check_cell
 from planner.objectives import MoveTables, PathMetrics, path_metrics, path_objectives
-from planner.plan import check_algorithms, plan
-from planner.problem import PlanResult, SearchProblem, prepare
+from planner.plan import check_algorithms
+from planner.problem import SearchProblem, prepare
 from planner.replan_rules import (
     CHOICES,
     DEFAULT_COST_CHANGE,
+    UNREACHABLE,
     BeliefBuilder,
+    ReplanResult,
     blocked_reason,
     check_elevation,
     check_mask,
     choose_min_energy,
     choose_nearest,
     cost_changed,
+    not_found_result,
     path_energy_j,
     remaining_blocked,
+    result_from_plan,
+    search_or_reason,
 )
 from planner.scenarios import Scenario
 
@@ -84,102 +88,6 @@ __all__ = ["ALGORITHMS", "CHOICES", "DEFAULT_COST_CHANGE", "UNREACHABLE", "Repla
 
 #: Algorithms a :class:`Replanner` drives.
 ALGORITHMS = ("astar", "astar-norm", "astar-po", "pareto")
-
-#: ``reason`` of a result whose goal cannot be reached from a free current cell.
-UNREACHABLE = "goal unreachable on the belief map"
-
-
-@dataclass(frozen=True, eq=False)
-class ReplanResult:
-    """One plan or replan.
-
-    Attributes
-    ----------
-    algorithm
-        The algorithm's name.
-    cells
-        ``(n, 2)`` int64 path from the current cell to the goal (``(0, 2)`` when not found; read-only).
-    found
-        Whether a path exists on the map planned on.
-    reason
-        Why not (``""`` when found): a blocked current cell or goal, :data:`UNREACHABLE`, or the
-        pareto memory bound's message.
-    expansions
-        Expansions of this search (D* Lite: vertices expanded by this repair).
-    time_s
-        Wall time of the search (D* Lite: updates and repair).
-    build_time_s
-        Wall time spent building the belief problem (0 for D* Lite and the initial plan).
-    metrics
-        Predicted metrics of ``cells`` on the map planned on (``None`` when not found).
-    front_size
-        pareto: number of paths on the recomputed front (0 for the other algorithms).
-    chosen_index
-        pareto: index of ``cells`` in the front (``None`` otherwise).
-    objectives
-        pareto: the objective names.
-    front
-        pareto: metrics of every front path, in the front's order.
-    front_objectives
-        pareto: ``(front_size, len(objectives))`` objective vectors of the front (read-only).
-    """
-
-    algorithm: str
-    cells: np.ndarray
-    found: bool
-    reason: str
-    expansions: int
-    time_s: float
-    build_time_s: float = 0.0
-    metrics: PathMetrics | None = None
-    front_size: int = 0
-    chosen_index: int | None = None
-    objectives: tuple[str, ...] = ()
-    front: tuple[PathMetrics, ...] = ()
-    front_objectives: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
-
-    def __post_init__(self) -> None:
-        for name in ("cells", "front_objectives"):
-            arr = np.array(getattr(self, name), dtype=np.int64 if name == "cells" else float)
-            arr.setflags(write=False)
-            object.__setattr__(self, name, arr)
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict (cells as ``[[r, c], ...]``)."""
-        return {
-            "algorithm": self.algorithm, "found": self.found, "reason": self.reason,
-            "cells": self.cells.tolist(), "expansions": self.expansions, "time_s": self.time_s,
-            "build_time_s": self.build_time_s,
-            "metrics": None if self.metrics is None else self.metrics.to_dict(),
-            "front_size": self.front_size, "chosen_index": self.chosen_index,
-            "objectives": list(self.objectives), "front_objectives": self.front_objectives.tolist(),
-        }
-
-
-def _not_found(algorithm: str, reason: str, expansions: int = 0, time_s: float = 0.0,
-               build_time_s: float = 0.0) -> ReplanResult:
-    return ReplanResult(algorithm, np.zeros((0, 2), np.int64), False, reason, expansions, time_s, build_time_s)
-
-
-def _from_plan(pr: PlanResult, chosen: int, build_time_s: float) -> ReplanResult:
-    """A found :class:`PlanResult` as a result, path ``chosen`` of its paths."""
-    m = pr.paths[chosen]
-    if pr.algorithm != "pareto":
-        return ReplanResult(pr.algorithm, np.array(m.cells, np.int64), True, "", pr.expansions, pr.time_s,
-                            build_time_s, m)
-    return ReplanResult(pr.algorithm, np.array(m.cells, np.int64), True, "", pr.expansions, pr.time_s,
-                        build_time_s, m, len(pr.paths), chosen, tuple(pr.extra["objectives"]), pr.paths,
-                        np.array(pr.extra["front_objectives"], dtype=float))
-
-
-def _search(problem: SearchProblem, algorithm: str, options: dict[str, Any]) -> tuple[PlanResult | None, str]:
-    """``plan()`` with the two ways of not finding a path turned into a reason."""
-    try:
-        pr = plan(problem, algorithm, **options)
-    except FrontTooLarge as exc:
-        return None, str(exc)
-    return (pr, "") if pr.found else (None, UNREACHABLE)
-
 
 _DSTAR_WARM = False
 
@@ -296,11 +204,11 @@ class Replanner:
             self._dstar = DStarLite(cm.passable, cm.cell_size_m, self.scenario.goal, self.scenario.start,
                                     self.corner_cutting)
             self.dstar_initial_expansions = self._dstar.compute().expansions
-        pr, reason = _search(problem, self.algorithm, self.options)
+        pr, reason = search_or_reason(problem, self.algorithm, self.options)
         if pr is None:
-            return _not_found(self.algorithm, reason.replace("belief", "orbital"), build_time_s=build)
+            return not_found_result(self.algorithm, reason.replace("belief", "orbital"), build_time_s=build)
         chosen = choose_min_energy(pr.paths) if self.algorithm == "pareto" else 0
-        res = _from_plan(pr, chosen, build)
+        res = result_from_plan(pr, chosen, build)
         if self.algorithm == "pareto":
             front = res.front_objectives
             self._anchor = front[chosen].copy()
@@ -342,21 +250,21 @@ class Replanner:
             self._advance_spent(cell)
         reason = blocked_reason(mask, cell, self.goal)
         if reason:
-            return _not_found(self.algorithm, reason)
+            return not_found_result(self.algorithm, reason)
         t0 = time.perf_counter()
         problem = self.builder.problem(mask, elev, cell)
         build = time.perf_counter() - t0
-        pr, reason = _search(problem, self.algorithm, self.options)
+        pr, reason = search_or_reason(problem, self.algorithm, self.options)
         if pr is None:
-            return _not_found(self.algorithm, reason, build_time_s=build)
+            return not_found_result(self.algorithm, reason, build_time_s=build)
         if self.algorithm != "pareto":
-            return _from_plan(pr, 0, build)
+            return result_from_plan(pr, 0, build)
         if self.choice == "nearest":
             front = np.array(pr.extra["front_objectives"], dtype=float)
             chosen = choose_nearest(self._spent + front, self._anchor, self._ranges)
         else:
             chosen = choose_min_energy(pr.paths)
-        res = _from_plan(pr, chosen, build)
+        res = result_from_plan(pr, chosen, build)
         self._last = (res.cells, problem.tables, res.objectives)
         return res
 
@@ -372,7 +280,8 @@ class Replanner:
         elapsed = time.perf_counter() - t0
         self._prev_blocked = mask
         if not out.found:
-            return _not_found("astar", blocked_reason(mask, cell, self.goal) or UNREACHABLE, out.expansions, elapsed)
+            reason = blocked_reason(mask, cell, self.goal) or UNREACHABLE
+            return not_found_result("astar", reason, out.expansions, elapsed)
         return ReplanResult("astar", out.cells, True, "", out.expansions, elapsed, 0.0,
                             self._metrics(out.cells, elev))
 
@@ -440,11 +349,11 @@ def plan_with_obstacles(
     elev = check_elevation(elevation_m, scenario.costmap.elevation_m, shape)
     reason = blocked_reason(mask, cell, scenario.goal)
     if reason:
-        return _not_found(algorithm, reason)
+        return not_found_result(algorithm, reason)
     t0 = time.perf_counter()
     problem = BeliefBuilder(scenario, corner_cutting).problem(mask, elev, cell)
     build = time.perf_counter() - t0
-    pr, reason = _search(problem, algorithm, options)
+    pr, reason = search_or_reason(problem, algorithm, options)
     if pr is None:
-        return _not_found(algorithm, reason, build_time_s=build)
-    return _from_plan(pr, choose_min_energy(pr.paths) if algorithm == "pareto" else 0, build)
+        return not_found_result(algorithm, reason, build_time_s=build)
+    return result_from_plan(pr, choose_min_energy(pr.paths) if algorithm == "pareto" else 0, build)

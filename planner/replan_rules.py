@@ -1,5 +1,6 @@
 """Building blocks of :mod:`planner.replan`: the belief problem, the pareto choice rules, the triggers.
 
+* :class:`ReplanResult`, the frozen result of a plan or replan.
 * :class:`BeliefBuilder` turns a belief (a blocked mask and an elevation) into a
   :class:`planner.problem.SearchProblem` from a given start cell. Passability is the belief mask
   alone (``passable = ~blocked``): the orbital slope limit is *not* re-applied, so a cell the
@@ -19,14 +20,17 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from planner.costmap import Costmap
-from planner.errors import InputError
+from planner.errors import FrontTooLarge, InputError
 from planner.grid import HEADINGS_RAD, neighbour_table, step_lengths_m
 from planner.objectives import MoveTables, PathMetrics, move_energy_j, move_tables, path_moves, turn_energy_j
-from planner.problem import SearchProblem
+from planner.plan import plan
+from planner.problem import PlanResult, SearchProblem
 from planner.rover import RoverParams
 from planner.scenarios import Scenario
 
@@ -35,6 +39,9 @@ DEFAULT_COST_CHANGE = 0.25
 
 #: The pareto choice rules (see :mod:`planner.replan`).
 CHOICES = ("min-energy", "nearest")
+
+#: ``reason`` of a result whose goal cannot be reached from a free current cell.
+UNREACHABLE = "goal unreachable on the belief map"
 
 
 def check_mask(name: str, mask: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
@@ -134,6 +141,100 @@ class BeliefBuilder:
         self._elevation = cm.elevation_m
         self.builds += 1
         return self._tables
+
+
+# ------------------------------------------------------------------------------ results
+
+@dataclass(frozen=True, eq=False)
+class ReplanResult:
+    """One plan or replan.
+
+    Attributes
+    ----------
+    algorithm
+        The algorithm's name.
+    cells
+        ``(n, 2)`` int64 path from the current cell to the goal (``(0, 2)`` when not found; read-only).
+    found
+        Whether a path exists on the map planned on.
+    reason
+        Why not (``""`` when found): a blocked current cell or goal, :data:`UNREACHABLE`, or the
+        pareto memory bound's message.
+    expansions
+        Expansions of this search (D* Lite: vertices expanded by this repair).
+    time_s
+        Wall time of the search (D* Lite: updates and repair).
+    build_time_s
+        Wall time spent building the belief problem (0 for D* Lite and the initial plan).
+    metrics
+        Predicted metrics of ``cells`` on the map planned on (``None`` when not found).
+    front_size
+        pareto: number of paths on the recomputed front (0 for the other algorithms).
+    chosen_index
+        pareto: index of ``cells`` in the front (``None`` otherwise).
+    objectives
+        pareto: the objective names.
+    front
+        pareto: metrics of every front path, in the front's order.
+    front_objectives
+        pareto: ``(front_size, len(objectives))`` objective vectors of the front (read-only).
+    """
+
+    algorithm: str
+    cells: np.ndarray
+    found: bool
+    reason: str
+    expansions: int
+    time_s: float
+    build_time_s: float = 0.0
+    metrics: PathMetrics | None = None
+    front_size: int = 0
+    chosen_index: int | None = None
+    objectives: tuple[str, ...] = ()
+    front: tuple[PathMetrics, ...] = ()
+    front_objectives: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+
+    def __post_init__(self) -> None:
+        for name in ("cells", "front_objectives"):
+            arr = np.array(getattr(self, name), dtype=np.int64 if name == "cells" else float)
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict (cells as ``[[r, c], ...]``)."""
+        return {
+            "algorithm": self.algorithm, "found": self.found, "reason": self.reason,
+            "cells": self.cells.tolist(), "expansions": self.expansions, "time_s": self.time_s,
+            "build_time_s": self.build_time_s,
+            "metrics": None if self.metrics is None else self.metrics.to_dict(),
+            "front_size": self.front_size, "chosen_index": self.chosen_index,
+            "objectives": list(self.objectives), "front_objectives": self.front_objectives.tolist(),
+        }
+
+
+def not_found_result(algorithm: str, reason: str, expansions: int = 0, time_s: float = 0.0,
+               build_time_s: float = 0.0) -> ReplanResult:
+    return ReplanResult(algorithm, np.zeros((0, 2), np.int64), False, reason, expansions, time_s, build_time_s)
+
+
+def result_from_plan(pr: PlanResult, chosen: int, build_time_s: float) -> ReplanResult:
+    """A found :class:`PlanResult` as a result, path ``chosen`` of its paths."""
+    m = pr.paths[chosen]
+    if pr.algorithm != "pareto":
+        return ReplanResult(pr.algorithm, np.array(m.cells, np.int64), True, "", pr.expansions, pr.time_s,
+                            build_time_s, m)
+    return ReplanResult(pr.algorithm, np.array(m.cells, np.int64), True, "", pr.expansions, pr.time_s,
+                        build_time_s, m, len(pr.paths), chosen, tuple(pr.extra["objectives"]), pr.paths,
+                        np.array(pr.extra["front_objectives"], dtype=float))
+
+
+def search_or_reason(problem: SearchProblem, algorithm: str, options: dict[str, Any]) -> tuple[PlanResult | None, str]:
+    """``plan()`` with the two ways of not finding a path turned into a reason."""
+    try:
+        pr = plan(problem, algorithm, **options)
+    except FrontTooLarge as exc:
+        return None, str(exc)
+    return (pr, "") if pr.found else (None, UNREACHABLE)
 
 
 # ------------------------------------------------------------------------------ choice rules
