@@ -13,7 +13,7 @@ Replanners (tables cached, and rebuilt every time with ``cache=False``) for thei
 times. Times are search times (``time_s``) and belief-building times (``build_time_s``); JIT
 compilation is excluded (warmed on the first seed before the clock matters).
 
-Run: ``python -m benchmarks.bench_replan [--seeds 5]``.
+Run: ``python -m benchmarks.bench_replan [--seeds 5] [--repeat 3]``; times are the best of the repeats.
 """
 
 from __future__ import annotations
@@ -86,19 +86,24 @@ def drive(sc: Scenario, truth: np.ndarray, radius: int) -> dict:
     return out
 
 
-def replay(sc: Scenario, algorithm: str, states: list, cache: bool) -> tuple[float, float, int]:
-    """Mean search and build time (s) of ``algorithm`` over the recorded replans; paths found."""
-    rp = Replanner(sc, algorithm, cache=cache)
-    rp.initial()
-    search = build = 0.0
+def replay(sc: Scenario, algorithm: str, states: list, cache: bool, repeat: int) -> tuple[float, float, int]:
+    """Mean search and build time (s) of ``algorithm`` over the recorded replans (best of
+    ``repeat`` replays); paths found."""
+    best_search = best_build = float("inf")
     found = 0
-    for pos, belief in states:
-        res = rp.replan(pos, belief)
-        search += res.time_s
-        build += res.build_time_s
-        found += res.found
+    for _ in range(repeat):
+        rp = Replanner(sc, algorithm, cache=cache)
+        rp.initial()
+        search = build = 0.0
+        found = 0
+        for pos, belief in states:
+            res = rp.replan(pos, belief)
+            search += res.time_s
+            build += res.build_time_s
+            found += res.found
+        best_search, best_build = min(best_search, search), min(best_build, build)
     n = max(len(states), 1)
-    return search / n, build / n, found
+    return best_search / n, best_build / n, found
 
 
 def main() -> None:
@@ -107,6 +112,7 @@ def main() -> None:
     ap.add_argument("--hidden", type=float, default=0.03, help="share of cells with hidden rocks")
     ap.add_argument("--radius", type=int, default=5, help="sensing radius, cells")
     ap.add_argument("--seeds", type=int, default=5, help="drives on seeds 0..N-1")
+    ap.add_argument("--repeat", type=int, default=3, help="identical drives per seed; times are the best")
     args = ap.parse_args()
     sc = mars()
     drive(sc, make_truth(sc, args.hidden, 0), args.radius)  # warm-up: every kernel compiled or loaded
@@ -117,7 +123,11 @@ def main() -> None:
     tot = {"d_exp": 0, "a_exp": 0, "d_s": 0.0, "a_s": 0.0, "replans": 0}
     all_states: list = []
     for seed in range(args.seeds):
-        r = drive(sc, make_truth(sc, args.hidden, seed), args.radius)
+        truth = make_truth(sc, args.hidden, seed)
+        runs = [drive(sc, truth, args.radius) for _ in range(args.repeat)]
+        r = runs[0]  # the drive and the counts are deterministic; times are the best of the repeats
+        r["d_s"] = min(x["d_s"] for x in runs)
+        r["a_s"] = min(x["a_s"] for x in runs)
         for k in tot:
             tot[k] += r[k]
         all_states += r["states"]
@@ -129,8 +139,8 @@ def main() -> None:
           f"{tot['a_s'] * 1e3:.1f} ms (D* Lite's first full search: {r['first_exp']} expansions)")
     print("  per replan, same replans (ms): algorithm  search  build(cached)  build(rebuilt)  found")
     for a in ("astar-norm", "astar-po", "pareto"):
-        s, b, found = replay(sc, a, all_states, cache=True)
-        _, b_slow, _ = replay(sc, a, all_states, cache=False)
+        s, b, found = replay(sc, a, all_states, True, args.repeat)
+        _, b_slow, _ = replay(sc, a, all_states, False, args.repeat)
         print(f"  {a:>41s} {s * 1e3:7.2f} {b * 1e3:14.2f} {b_slow * 1e3:15.2f}  {found}/{len(all_states)}")
 
 

@@ -39,10 +39,12 @@ Decisions (each one is a rule that stays the same through a drive):
   tables each was planned on). If the current cell is not on the last returned path, that path's
   prefix is unknown and ``spent`` is left as it was. A front too large for the memory bound gives
   ``found=False`` with the bound's message as ``reason`` instead of raising mid-drive.
-* **Table cost.** Rebuilding the cost tables takes about as long as a search on the 100 x 100
-  ``mars`` map (measured 12-21 ms against 15-18 ms for astar-norm/astar-po and 7-14 ms for pareto),
-  so the tables are built once per distinct elevation on the all-passable graph and only the
-  successor table is rebuilt from the mask (:class:`planner.replan_rules.BeliefBuilder`; 1-2 ms).
+* **Table cost.** Rebuilding the belief problem with :func:`planner.problem.prepare` takes about
+  as long as a search on the 100 x 100 ``mars`` map (measured 12-21 ms per replan, against
+  14-31 ms of search for astar-norm/astar-po and 4-7 ms for pareto; ``benchmarks/bench_replan.py``),
+  so the cost tables are built once per distinct elevation on the all-passable graph and only the
+  costmap and the successor table are rebuilt from the mask
+  (:class:`planner.replan_rules.BeliefBuilder`; 2-3.5 ms per replan).
   ``time_s`` covers the search alone (for astar: D* Lite's updates and repair), ``build_time_s``
   the belief problem.
 

@@ -177,6 +177,15 @@ def test_replans_equal_plan_on_rebuilt_scenario(algorithm: str, cache: bool) -> 
     assert rp.builder.builds == (2 if cache else rp.replans)
 
 
+def test_prepared_problem_as_source() -> None:
+    sc = random_scenario(10, 10, 8, 0.2)
+    problem = prepare(sc)
+    for algorithm in ALGORITHMS:
+        res = Replanner(problem, algorithm).initial()
+        ref = plan(problem, algorithm)
+        assert res.found and res.metrics == ref.paths[res.chosen_index or 0] and res.build_time_s == 0.0
+
+
 def test_belief_tables_equal_prepare_on_allowed_moves() -> None:
     sc = random_scenario(12, 13, 9, 0.3)
     blocked = np.random.default_rng(0).random(sc.costmap.shape) < 0.3
