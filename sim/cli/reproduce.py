@@ -28,9 +28,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_parallel_arguments(parser)
     parser.add_argument("--no-sim", dest="simulate", action="store_false", help="plan only (no MuJoCo)")
     parser.add_argument("--environments", default="0-79", metavar="LIST",
-                        help="paper-sim environments, e.g. 0-79 (default), 0,10,20 or 0-79/10")
+                        help="paper-sim environments, e.g. 0-79 (default), 0,10,20, 0-79/10 or paper-sim:0-9")
     parser.add_argument("--no-mars", dest="mars", action="store_false", help="leave out the Mars case study")
     parser.add_argument("--no-figures", dest="figures", action="store_false", help="do not draw the PNG figures")
+    parser.add_argument("--world", choices=("map", "rough"), default="map",
+                        help="what the rover drives: the map (default) or a hidden ground truth per item")
     parser.add_argument("--out", type=Path, default=None, metavar="DIR",
                         help="output folder (default: logs/reproduce[-no-sim])")
 
@@ -40,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
     from sim.experiments.reproduce import claims_markdown, parse_environments, reproduce_spec, write_report
 
     spec = reproduce_spec(args.runs, parse_environments(args.environments), simulate=args.simulate,
-                          mars=args.mars)
+                          mars=args.mars, world=args.world)
     out = args.out or default_log_dir() / ("reproduce" if args.simulate else "reproduce-no-sim")
     with sigterm_as_interrupt(), progress_bar("reproduce", enabled=sys.stderr.isatty()) as update:
         from sim.experiments.sweep import run_sweep

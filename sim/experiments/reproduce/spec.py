@@ -24,7 +24,7 @@ SCHEMA = "rover.reproduce/1"
 
 def reproduce_spec(
     runs: int = 1, environments: Sequence[int] | None = None, simulate: bool = True,
-    algorithms: Sequence[str] = ALGORITHMS, mars: bool = True,
+    algorithms: Sequence[str] = ALGORITHMS, mars: bool = True, world: str = "map",
 ) -> SweepSpec:
     """The sweep of ``rover reproduce`` (see the module docstring).
 
@@ -40,6 +40,8 @@ def reproduce_spec(
         Algorithms to run.
     mars
         Include the Mars case study.
+    world
+        ``map`` or ``rough`` (every algorithm drives the same hidden world per item).
     """
     from planner.scenarios import PAPER_SIM_COUNT
 
@@ -52,14 +54,15 @@ def reproduce_spec(
         grid.append(([f"paper-sim:{k}" for k in envs], seeds, [None]))
     if mars:
         grid.append((["mars"], seeds, list(MARS_SUN_AZIMUTHS_DEG)))
-    return make_spec("reproduce", grid, SweepConfig(tuple(algorithms), simulate=simulate))
+    return make_spec("reproduce", grid, SweepConfig(tuple(algorithms), simulate=simulate, world=world))
 
 
 def parse_environments(text: str) -> list[int]:
-    """Parse ``0-79``, ``0,10,20`` or ``0-79/10`` (every 10th) into paper-sim indices."""
+    """Parse ``0-79``, ``0,10,20`` or ``0-79/10`` (every 10th) into paper-sim indices; each part may
+    be written with its scenario prefix (``paper-sim:0-9``)."""
     out: list[int] = []
     for part in text.split(","):
-        part = part.strip()
+        part = part.strip().removeprefix("paper-sim:")
         try:
             rng, _, step = part.partition("/")
             a, _, b = rng.partition("-")

@@ -64,6 +64,9 @@ class SweepConfig:
         Pareto epsilon (0: exact front).
     corner_cutting
         Allow diagonal moves past a blocked side cell.
+    world
+        ``map`` (the rover drives the planner's map) or ``rough`` (a ground truth per item, drawn
+        from the item's seed: every algorithm of an item drives the same hidden world).
     """
 
     algorithms: tuple[str, ...]
@@ -71,6 +74,7 @@ class SweepConfig:
     objectives: tuple[str, ...] = ()
     epsilon: float = 0.0
     corner_cutting: bool = False
+    world: str = "map"
 
     def fingerprint(self) -> str:
         """Hex digest of the configuration, :data:`RECORD_VERSION` and :func:`inputs_digest`."""
@@ -172,8 +176,10 @@ def make_spec(
         raise InputError(f"pareto epsilon must be a non-negative number, got {config.epsilon}")
     if config.simulate and not simulator_available():
         raise InputError("the simulator (sim.physics.episode) is not installed; use --no-sim")
+    if config.world not in ("map", "rough"):
+        raise InputError(f"world must be 'map' or 'rough', got {config.world!r}")
     config = SweepConfig(algorithms, config.simulate, tuple(config.objectives), float(config.epsilon),
-                         config.corner_cutting)
+                         config.corner_cutting, config.world)
     items: dict[str, Item] = {}
     checked: set[str] = set()
     for scenarios, seeds, suns in grid:
@@ -228,7 +234,8 @@ def load_sweep(path: Path | str, simulate: bool | None = None) -> SweepSpec:
     path = Path(path)
     doc = read_toml(path, "sweep file")
     grid_keys = {"scenarios", "seeds", "sun_azimuth_deg"}
-    unknown = sorted(set(doc) - {"name", "algorithms", "simulate", "corner_cutting", "pareto", "grid"} - grid_keys)
+    unknown = sorted(set(doc) - {"name", "algorithms", "simulate", "corner_cutting", "pareto", "grid", "world"}
+                     - grid_keys)
     if unknown:
         raise InputError(f"sweep file {path}: unknown key(s) {', '.join(unknown)}")
     if "grid" in doc and grid_keys & set(doc):
@@ -257,6 +264,7 @@ def load_sweep(path: Path | str, simulate: bool | None = None) -> SweepSpec:
         simulate=bool(doc.get("simulate", False)) if simulate is None else simulate,
         objectives=tuple(objectives), epsilon=float(epsilon),
         corner_cutting=bool(doc.get("corner_cutting", False)),
+        world=doc.get("world", "map") if isinstance(doc.get("world", "map"), str) else repr(doc.get("world")),
     )
     name = doc.get("name", path.stem)
     if not isinstance(name, str) or not name:

@@ -29,7 +29,10 @@ class Row:
     goal, ``sim_energy_j`` the least and ``sim_incidence`` the best of the reached ones, the errors
     means over all. Errors follow :class:`sim.experiments.compare.Comparison`: ``energy_rel_error = (planned -
     simulated electrical) / simulated``, ``incidence_error = planned - simulated``.
-    ``time_s`` is the search's wall-clock time.
+    ``time_s`` is the search's wall-clock time. In a ground-truth world (``world = "rough"``)
+    ``hazard_contacts`` sums the episodes' contacts with hidden hazard rocks and the energy error
+    splits into its map part (planned minus the same path on the true ground) and model part
+    (true-ground prediction minus simulated), means over the episodes.
     """
 
     item_id: str
@@ -57,6 +60,9 @@ class Row:
     energy_rel_error: float | None
     incidence_error: float | None
     time_s: float
+    hazard_contacts: int | None = None
+    energy_rel_error_map: float | None = None
+    energy_rel_error_model: float | None = None
 
     def identity(self) -> dict[str, Any]:
         """Every field but the wall-clock ones (equal whatever the backend and worker count)."""
@@ -120,6 +126,7 @@ def run_item(item: Item, config: SweepConfig) -> dict[str, Any]:
     """
     from planner.objectives import path_objectives
     from sim.experiments.pipeline import RunConfig, run_pipeline
+    from sim.world.truth import resolve_world
 
     t0 = time.perf_counter()
     scenario = item.load()
@@ -127,8 +134,10 @@ def run_item(item: Item, config: SweepConfig) -> dict[str, Any]:
     names = config.pareto_objectives(scenario.solar_criterion)
     if config.simulate and not simulator_available():
         raise InputError("the simulator cannot be imported; use --no-sim")
+    world, world_seed = resolve_world(scenario, config.world, item.seed)
     run = RunConfig(algorithms, {"pareto": {"objectives": names, "epsilon": config.epsilon}},
-                    corner_cutting=config.corner_cutting, simulate=config.simulate)
+                    corner_cutting=config.corner_cutting, simulate=config.simulate, world=world,
+                    world_seed=world_seed)
     outcome = run_pipeline(scenario, run)
     problem = outcome.problem
     front = any(r.algorithm == "pareto" and r.found for r in outcome.results)
@@ -148,7 +157,7 @@ def run_item(item: Item, config: SweepConfig) -> dict[str, Any]:
                 entry["simulated"] = {"outcome": comp.trace.outcome, "reason": comp.trace.reason,
                                       **comp.trace.summary(),
                                       "energy_rel_error": _finite(comp.energy_rel_error),
-                                      "incidence_error": _finite(comp.incidence_error)}
+                                      "incidence_error": _finite(comp.incidence_error), **comp.world_dict()}
             paths.append(entry)
         rows.append(_row(item, r, outcome.judgements.get(r.algorithm), comps))
     return {"id": item.id, "rows": [asdict(x) for x in rows], "paths": paths,
@@ -165,6 +174,7 @@ def _row(item: Item, r: Any, judged: Any, comps: list[Any]) -> Row:
     ps = list(r.paths)
     single = r.algorithm != "pareto"
     sim = bool(comps)
+    world = any(c.true_cost is not None for c in comps)
     reached = [c for c in comps if c.trace.outcome == "reached"]
     return Row(
         item_id=item.id, scenario=item.scenario, seed=item.seed, sun_azimuth_deg=item.sun_azimuth_deg,
@@ -188,6 +198,9 @@ def _row(item: Item, r: Any, judged: Any, comps: list[Any]) -> Row:
         energy_rel_error=_mean([_finite(c.energy_rel_error) for c in comps]) if sim else None,
         incidence_error=_mean([_finite(c.incidence_error) for c in comps]) if sim else None,
         time_s=float(r.time_s),
+        hazard_contacts=sum(int(c.trace.extras.get("hazard_contacts", 0)) for c in comps) if world else None,
+        energy_rel_error_map=_mean([_finite(c.error_split[0]) for c in comps]) if world else None,
+        energy_rel_error_model=_mean([_finite(c.error_split[1]) for c in comps]) if world else None,
     )
 
 
