@@ -59,6 +59,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--world", choices=("map", "rough"), default=None,
                         help="what the rover drives: the planner's map (map, default) or a ground truth with "
                         "DEM error, roughness and hidden rocks (rough; default: the scenario file's [world] model)")
+    parser.add_argument("--replan", action=argparse.BooleanOptionalAction, default=True,
+                        help="in a rough world, sense and replan when the belief blocks the path "
+                        "(default; --no-replan drives the first plan blind)")
     parser.add_argument("--world-seed", type=int, default=None, metavar="N",
                         help="seed of the ground truth (default: the scenario file's, else the scenario's seed)")
 
@@ -160,7 +163,7 @@ def run(args: argparse.Namespace) -> int:
                        episode=EpisodeConfig(rock_margin_cells=None if args.all_rocks else 3))
     scenario = scenario_from_args(args)
     world, world_seed = resolve_world(scenario, args.world, args.world_seed)
-    config = dataclasses.replace(config, world=world, world_seed=world_seed)
+    config = dataclasses.replace(config, world=world, world_seed=world_seed, replan=args.replan)
     if args.default_calibration:  # scenarios load the fit at their gravity; this undoes it
         top = RoverParams.default()
         rover = RoverParams.from_mapping({k: getattr(top, k) for k in FITTED}, base=scenario.rover)

@@ -29,6 +29,7 @@ class Comparison:
     planned: PathMetrics
     trace: EpisodeTrace
     true_cost: PathMetrics | None = None
+    omniscient: dict[str, Any] | None = None
 
     @property
     def energy_rel_error(self) -> float | None:
@@ -74,6 +75,14 @@ class Comparison:
     def world_dict(self) -> dict[str, Any]:
         """What a ground-truth world adds to the episode entry (nothing when the map is the world)."""
         out = dict(self.trace.extras)
+        if self.omniscient is not None:
+            out["omniscient"] = self.omniscient
+            o_len, o_e = self.omniscient.get("length_m"), self.omniscient.get("energy_j")
+            t = self.trace
+            out["overhead"] = {
+                "distance_rel": t.distance_m / o_len - 1 if o_len and t.outcome == "reached" else None,
+                "energy_rel": t.electrical_energy_j / o_e - 1 if o_e and t.outcome == "reached" else None,
+            }
         if self.true_cost is not None:
             out["true_cost"] = {"energy_j": self.true_cost.energy_j, "solar_incidence": self.true_cost.solar_incidence,
                                 "climb_m": self.true_cost.climb_m, "length_m": self.true_cost.length_m}
@@ -99,8 +108,9 @@ TABLE_COLUMNS = ("algorithm", "k", "outcome", "length m (plan/sim)", "energy J (
 
 
 #: Columns a ground-truth world adds: the same cell path's energy predicted on the true ground,
-#: the error split (map, model) and contacts with hidden hazard / drivable rocks.
-WORLD_COLUMNS = ("energy J true", "err map/model", "hazard/drivable")
+#: the error split (map, model), contacts with hidden hazard / drivable rocks, replans, and the
+#: distance and energy driven over the omniscient plan's (reached drives only).
+WORLD_COLUMNS = ("energy J true", "err map/model", "hazard/drivable", "replans", "over omniscient m/J")
 
 
 def table_columns(comparisons: list[Comparison]) -> tuple[str, ...]:
@@ -126,10 +136,13 @@ def table_rows(comparisons: list[Comparison]) -> list[tuple[str, ...]]:
         )
         if world:
             split = c.error_split
+            over = c.world_dict().get("overhead")
             row += (
                 "-" if c.true_cost is None else f"{c.true_cost.energy_j:.0f}",
                 " / ".join("-" if v is None else f"{100 * v:+.1f}%" for v in split),
                 f"{t.extras.get('hazard_contacts', '-')} / {t.extras.get('drivable_contacts', '-')}",
+                str(t.extras.get("replans", "-")),
+                " / ".join("-" if v is None else f"{100 * v:+.0f}%" for v in over.values()) if over else "-",
             )
         rows.append(row)
     return rows

@@ -25,12 +25,15 @@ from planner.costmap import Costmap
 from planner.objectives import PathMetrics, path_metrics
 from planner.pareto import Judgement, judge_results
 from planner.plan import PlanResult, SearchProblem, check_algorithms, plan_all, prepare
+from planner.replan import plan_with_obstacles
 from planner.scenarios import Scenario
 from sim.experiments.compare import Comparison
 from sim.experiments.workers import EpisodePool
 from sim.physics.episode import EpisodeConfig
+from sim.physics.navigator import NavigationConfig
 from sim.physics.trace import EpisodeTrace
-from sim.world.rocks import hazard_rocks_per_100m2
+from sim.world.rocks import hazard_cells, hazard_rocks_per_100m2
+from sim.world.sensing import RangeSensor
 from sim.world.truth import GroundTruth, WorldParams, build_ground_truth, truth_elevation_cells
 
 
@@ -62,6 +65,10 @@ class RunConfig:
         The world the rover drives: ``None`` or model ``map`` -- the planner's map itself; model
         ``rough`` -- a ground truth drawn from the seed (:func:`sim.world.truth.build_ground_truth`):
         the planner still plans on the map, the rover drives the truth.
+    replan, sensor
+        In a ``rough`` world the rover senses the truth with ``sensor`` and, with ``replan``,
+        replans when its belief invalidates the path (:mod:`sim.physics.navigator`); without
+        ``replan`` it drives its plan blind (the belief is still recorded).
     """
 
     algorithms: tuple[str, ...]
@@ -75,6 +82,8 @@ class RunConfig:
     jobs: int = 1
     world: WorldParams | None = None
     world_seed: int = 0
+    replan: bool = True
+    sensor: RangeSensor = field(default_factory=RangeSensor)
 
     def __post_init__(self) -> None:
         from planner.errors import InputError
@@ -175,6 +184,19 @@ def world_summary(truth: GroundTruth) -> dict[str, Any]:
             "hazard_rocks_per_100m2": hazard_rocks_per_100m2(truth)}
 
 
+def omniscient_plan(scenario: Scenario, truth: GroundTruth, algorithm: str, config: RunConfig) -> dict[str, Any]:
+    """The algorithm's plan on the full ground truth (every hazard cell blocked, the true slopes and
+    elevation): what it would have planned knowing everything, so the cost of not knowing is a number."""
+    true_map = true_costmap(scenario, truth)
+    mask = ~true_map.passable | hazard_cells(truth)
+    options = {k: v for k, v in config.options.get(algorithm, {}).items() if k != "cost"}
+    res = plan_with_obstacles(scenario, algorithm, mask, true_map.elevation_m,
+                              corner_cutting=config.corner_cutting, **options)
+    m = res.metrics
+    return {"found": res.found, "reason": res.reason, "cells": np.asarray(res.cells).tolist(),
+            "length_m": None if m is None else m.length_m, "energy_j": None if m is None else m.energy_j}
+
+
 def true_costmap(scenario: Scenario, truth: GroundTruth) -> Costmap:
     """The map's cells with the ground truth's elevation at their centres (for ``true_cost``)."""
     cm = scenario.costmap
@@ -186,24 +208,32 @@ def _simulate(scenario: Scenario, results: list[PlanResult], config: RunConfig,
     todo = [(r.algorithm, k, p) for r in results
             for k, p in enumerate(r.paths if config.max_paths is None else r.paths[: config.max_paths])]
     episode = config.episode or EpisodeConfig()
-    distinct = {p.cells for _, _, p in todo}
+    omniscient = {r.algorithm: omniscient_plan(scenario, truth, r.algorithm, config) for r in results
+                  if truth is not None and r.found}
+    # identical cell paths drive identically in the map's world; with replanning the algorithm
+    # replans, so there a path is simulated once per algorithm
+    distinct = {(p.cells, alg if truth is not None else "") for alg, _, p in todo}
     pool = EpisodePool(min(config.jobs, len(distinct)))
     comparisons: list[Comparison] = []
     true_map = true_costmap(scenario, truth) if truth is not None else None
     try:
         for alg, k, p in todo:
-            pool.submit(p.cells, (scenario, np.array(p.cells), alg, k, episode, config.model_path, truth))
-        done: dict[tuple[tuple[int, int], ...], EpisodeTrace] = {}
+            navigation = None if truth is None else NavigationConfig(
+                alg, dict(config.options.get(alg, {})), replan=config.replan, sensor=config.sensor)
+            job = (scenario, np.array(p.cells), alg, k, episode, config.model_path, truth, navigation)
+            pool.submit((p.cells, alg if truth is not None else ""), job)
+        done: dict[Any, EpisodeTrace] = {}
         for index, (alg, k, p) in enumerate(todo):
-            trace = done.get(p.cells)
+            key = (p.cells, alg if truth is not None else "")
+            trace = done.get(key)
             if trace is None:
                 observer.simulating(alg, k, p)
-                trace = done[p.cells] = pool.result(p.cells)
+                trace = done[key] = pool.result(key)
             else:
                 trace = relabel(trace, alg, k)
             true_cost = None if true_map is None else path_metrics(
                 np.array(p.cells), true_map, scenario.rover, scenario.sun, scenario.gravity_mps2)
-            comparisons.append(Comparison(alg, k, p, trace, true_cost))
+            comparisons.append(Comparison(alg, k, p, trace, true_cost, omniscient.get(alg)))
             observer.simulated(index, comparisons[-1])
         pool.close()
     finally:

@@ -16,8 +16,8 @@ def _episode_job(job: tuple[Any, ...]) -> Any:
     """Run one episode in a worker process."""
     from sim.physics.episode import run_episode
 
-    scenario, cells, algorithm, k, config, model, truth = job
-    return run_episode(scenario, cells, algorithm, k, config, model_path=model, truth=truth)
+    scenario, cells, algorithm, k, config, model, truth, navigation = job
+    return run_episode(scenario, cells, algorithm, k, config, model_path=model, truth=truth, navigation=navigation)
 
 
 class EpisodePool:
@@ -36,8 +36,8 @@ class EpisodePool:
                       if jobs > 1 else None)
 
     def submit(self, key: Any, job: tuple[Any, ...]) -> None:
-        """Queue the episode ``job`` (scenario, cells, algorithm, path index, config, model, ground truth)
-        under ``key``;
+        """Queue the episode ``job`` (scenario, cells, algorithm, path index, config, model, ground truth,
+        navigation) under ``key``;
         a repeated key is simulated once."""
         if key in self._jobs:
             return
@@ -51,8 +51,9 @@ class EpisodePool:
             return self._async[key].get()
         from sim.physics import episode  # looked up at call time (tests replace run_episode)
 
-        scenario, cells, algorithm, k, config, model, truth = self._jobs[key]
-        return episode.run_episode(scenario, cells, algorithm, k, config, model_path=model, truth=truth)
+        scenario, cells, algorithm, k, config, model, truth, navigation = self._jobs[key]
+        return episode.run_episode(scenario, cells, algorithm, k, config, model_path=model, truth=truth,
+                                   navigation=navigation)
 
     def close(self, terminate: bool = False) -> None:
         """Stop the workers (``terminate``: without waiting for running episodes)."""

@@ -27,22 +27,24 @@ configuration give the same trace.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 
-from planner.grid import cell_to_world
-from planner.objectives import path_moves_costs
+from planner.grid import cell_to_world, world_to_cell
 from planner.scenarios import Scenario
 from sim.physics import meters
 from sim.physics.controller import ControllerParams, PathFollower
-from sim.physics.scene import WHEELS, Scene, build_scene
+from sim.physics.measure import measure
+from sim.physics.scene import Scene, build_scene
 from sim.physics.trace import EpisodeTrace
 
 if TYPE_CHECKING:
+    from sim.physics.navigator import NavigationConfig, Navigator
     from sim.world.truth import GroundTruth
 
 
@@ -93,6 +95,7 @@ def run_episode(
     model_path: Path | str | None = None,
     crr: float | None = None,
     truth: GroundTruth | None = None,
+    navigation: NavigationConfig | None = None,
 ) -> EpisodeTrace:
     """Build the scene of ``cells`` on ``scenario`` and drive it; see the module docstring.
 
@@ -113,6 +116,9 @@ def run_episode(
     truth
         The ground-truth world to drive (``None``: the map is the world); see
         :func:`sim.physics.scene.build_scene`.
+    navigation
+        Sensing and replanning in that world (:mod:`sim.physics.navigator`); ``None``: the rover
+        drives its plan without looking.
 
     Raises
     ------
@@ -120,41 +126,74 @@ def run_episode(
         For a bad model file or a path off the map (never for a failed drive).
     """
     config = config or EpisodeConfig()
-    scene = build_scene(scenario, cells, model_path=model_path,
-                        rock_margin_cells=config.rock_margin_cells, timestep_s=config.timestep_s,
-                        crr=crr, truth=truth)
-    return simulate(scene, scenario, algorithm, path_index, config)
+
+    cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+
+    def build(rocks_near: np.ndarray) -> Scene:
+        return build_scene(scenario, cells, model_path=model_path, rock_margin_cells=config.rock_margin_cells,
+                           timestep_s=config.timestep_s, crr=crr, truth=truth, rocks_near=rocks_near)
+
+    scene = build(cells)
+    if truth is None or navigation is None:
+        return simulate(scene, scenario, algorithm, path_index, config)
+    from sim.physics.navigator import Navigator
+
+    navigator = Navigator(scenario, truth, scene.cells, navigation)
+    return simulate(scene, scenario, algorithm, path_index, config, navigator, rebuild=build)
 
 
-def _planned_series(scenario: Scenario, cells: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
-    """Planned cumulative energy at each waypoint and planned incidence of each segment."""
-    sc = scenario
-    if len(cells) < 2:
-        return np.zeros(len(cells)), None
-    moves = path_moves_costs(cells, sc.costmap, sc.rover, sc.sun, sc.gravity_mps2)
-    return np.concatenate([[0.0], np.cumsum(moves.energy_j)]), moves.incidence
+def _follower(cells: np.ndarray, scenario: Scenario, params: ControllerParams) -> PathFollower:
+    """A path follower along the cell centres of ``cells``, slowed on steep segments."""
+    cm = scenario.costmap
+    seg_slope = np.maximum(cm.slope_deg[cells[:-1, 0], cells[:-1, 1]],
+                           cm.slope_deg[cells[1:, 0], cells[1:, 1]]) if len(cells) > 1 else np.zeros(0)
+    return PathFollower(cell_to_world(cells, cm.cell_size_m), seg_slope, params)
+
+
+def _rotation(qw: float, qx: float, qy: float, qz: float) -> np.ndarray:
+    """Body-to-world rotation matrix of a unit quaternion."""
+    mat = np.empty(9)
+    mujoco.mju_quat2Mat(mat, np.array([qw, qx, qy, qz]))
+    return mat.reshape(3, 3)
+
+
+def _transfer(old: mujoco.MjData, model: mujoco.MjModel) -> mujoco.MjData:
+    """A fresh ``MjData`` of ``model`` in the state of ``old`` (same joints: only rocks differ)."""
+    d = mujoco.MjData(model)
+    d.time = old.time
+    d.qpos[:] = old.qpos
+    d.qvel[:] = old.qvel
+    d.act[:] = old.act
+    d.ctrl[:] = old.ctrl
+    d.qacc_warmstart[:] = old.qacc_warmstart
+    mujoco.mj_forward(model, d)
+    return d
 
 
 def simulate(
     scene: Scene, scenario: Scenario, algorithm: str = "", path_index: int = 0,
-    config: EpisodeConfig | None = None,
+    config: EpisodeConfig | None = None, navigator: Navigator | None = None,
+    rebuild: Callable[[np.ndarray], Scene] | None = None,
 ) -> EpisodeTrace:
-    """Run the control loop on a built scene and compute the meters (see the module docstring)."""
+    """Run the control loop on a built scene and compute the meters (see the module docstring).
+
+    With a ``navigator`` (a ground-truth world) the rover senses at the sensor's rate and may
+    replan; after a replan ``rebuild(cells)`` gives the scene with the rocks near ``cells`` (every path so far)
+    (the rover's state is carried over), and the trace's ``extras`` get the navigator's summary.
+    """
     config = config or EpisodeConfig()
     m = scene.model
     d = mujoco.MjData(m)
-    cells = scene.cells
     cm = scenario.costmap
     rover = scenario.rover
-    wp = cell_to_world(cells, cm.cell_size_m)
-    seg_slope = np.maximum(cm.slope_deg[cells[:-1, 0], cells[:-1, 1]],
-                           cm.slope_deg[cells[1:, 0], cells[1:, 1]]) if len(cells) > 1 else np.zeros(0)
     cp = config.controller
-    follower = PathFollower(wp, seg_slope, cp)
+    plans = [np.asarray(scene.cells)]
+    follower = _follower(plans[0], scenario, cp)
     nstep = int(config.control_period_steps)
     dt_ctrl = nstep * float(m.opt.timestep)
     slowest = cp.max_speed_mps * cp.min_speed_factor
-    timeout_s = config.timeout_factor * follower.length_m / slowest + config.timeout_slack_s
+    slack = 1.0 if navigator is None else 2.0  # detours make a replanned drive longer
+    timeout_s = config.timeout_factor * slack * follower.length_m / slowest + config.timeout_slack_s
     max_ticks = int(timeout_s / dt_ctrl) + 1
     limit = float(np.min(np.abs(m.actuator_ctrlrange[scene.wheel_actuators])))
     ip, iq = scene.sensor["position"].start, scene.sensor["orientation"].start  # (x, y, z), (w, x, y, z)
@@ -167,6 +206,7 @@ def simulate(
     buf = np.empty((max_ticks, m.nsensordata))
     progress = np.empty(max_ticks)
     seg_of = np.empty(max_ticks, dtype=np.int64)
+    plan_of = np.zeros(max_ticks, dtype=np.int64)
     cmd = np.zeros((max_ticks, 2))
     outcome, reason = "timeout", f"did not reach the goal within {timeout_s:.0f} s"
     n = 0
@@ -191,6 +231,21 @@ def simulate(
                 outcome, reason = "left-map", f"rover left the map at ({px:.2f}, {py:.2f}) m"
                 break
             yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+            if navigator is not None and navigator.due(tick * dt_ctrl):
+                decision = navigator.sense(tick * dt_ctrl, np.array([px, py]), yaw, _rotation(qw, qx, qy, qz),
+                                           follower.seg)
+                if decision is not None and decision.cells is None:
+                    outcome, reason = "blocked", decision.reason
+                    break
+                if decision is not None:  # replanned: stop, take the new path, rebuild the rocks near it
+                    plans.append(decision.cells)
+                    follower = _follower(decision.cells, scenario, cp)
+                    snap_prog = -1.0
+                    if rebuild is not None:
+                        scene = rebuild(np.concatenate(plans))
+                        m, d = scene.model, _transfer(d, scene.model)
+                        sd, ctrl = d.sensordata, d.ctrl
+            plan_of[tick] = len(plans) - 1
             v, w = follower.command(px, py, yaw)
             progress[tick] = follower.progress_m
             seg_of[tick] = follower.seg
@@ -217,8 +272,21 @@ def simulate(
             outcome, reason = "unstable", _warning_text(d)
     except mujoco.FatalError as exc:  # pragma: no cover - depends on MuJoCo internals
         outcome, reason = "unstable", f"MuJoCo error: {exc}"
-    return _trace(scene, scenario, algorithm, path_index, config, outcome, reason,
-                  buf[:n], progress[:n], seg_of[:n], cmd[:n], dt_ctrl)
+    trace = measure(scene, scenario, algorithm, path_index, config.motor, outcome, reason,
+                    buf[:n], progress[:n], seg_of[:n], cmd[:n], dt_ctrl, plans, plan_of[:n])
+    if navigator is not None:
+        trace.extras.update(navigator.summary(executed_cells(trace.series["position_m"], cm.cell_size_m)))
+    return trace
+
+
+def executed_cells(position_m: np.ndarray, cell_size_m: float) -> np.ndarray:
+    """The cells the rover actually drove through, in order (consecutive repeats dropped)."""
+    if len(position_m) == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    cells = world_to_cell(np.asarray(position_m)[:, :2], cell_size_m)
+    keep = np.ones(len(cells), dtype=bool)
+    keep[1:] = np.any(cells[1:] != cells[:-1], axis=1)
+    return cells[keep]
 
 
 def warning_counts(d: mujoco.MjData) -> dict[str, int]:
@@ -232,102 +300,3 @@ def warning_counts(d: mujoco.MjData) -> dict[str, int]:
 
 def _warning_text(d: mujoco.MjData) -> str:
     return "MuJoCo warning: " + ", ".join(f"{k} x{v}" for k, v in warning_counts(d).items())
-
-
-def _trace(
-    scene: Scene, scenario: Scenario, algorithm: str, path_index: int, config: EpisodeConfig,
-    outcome: str, reason: str, samples: np.ndarray, progress: np.ndarray, seg_of: np.ndarray,
-    cmd: np.ndarray, dt_s: float,
-) -> EpisodeTrace:
-    """Compute every meter from the recorded samples."""
-    ix = scene.sensor
-    n = len(samples)
-    pos = samples[:, ix["position"]]
-    quat_wxyz = samples[:, ix["orientation"]]
-    torque = np.stack([samples[:, ix[f"torque_{w}"]][:, 0] for w in WHEELS], axis=1)
-    omega = np.stack([samples[:, ix[f"omega_{w}"]][:, 0] for w in WHEELS], axis=1)
-    finite = bool(np.isfinite(samples).all())
-    if not finite:  # keep the numbers JSON-able: cut at the first bad sample
-        good = np.isfinite(samples).all(axis=1)
-        cut = int(np.argmin(good)) if not good.all() else n
-        pos, quat_wxyz, torque, omega = pos[:cut], quat_wxyz[:cut], torque[:cut], omega[:cut]
-        progress, seg_of, samples, cmd = progress[:cut], seg_of[:cut], samples[:cut], cmd[:cut]
-        n = cut
-    time_s = np.arange(n) * dt_s
-    mech = meters.motoring_power_w(torque, omega)
-    elec = config.motor.electrical_power_w(torque, omega)
-    energy = meters.cumulative_energy_j(mech, dt_s)
-    electrical = meters.cumulative_energy_j(elec, dt_s)
-    step_d = meters.step_distances_m(pos) if n else np.zeros(0)
-    wp = cell_to_world(scene.cells, scenario.costmap.cell_size_m)
-    xtrack = meters.cross_track_m(pos[:, :2], wp) if n else np.zeros(0)
-    tilt = meters.tilt_deg(quat_wxyz) if n else np.zeros(0)
-    vel = samples[:, ix["velocity"]] if n else np.zeros((0, 3))
-    speed = np.hypot(vel[:, 0], vel[:, 1])
-    contact = samples[:, ix["rock_contact"]][:, 0] > 0 if n else np.zeros(0, dtype=bool)
-    contacts = _onsets(contact)
-    extras: dict[str, Any] = {}
-    for key, sensor in (("hazard_contacts", "hazard_contact"), ("drivable_contacts", "drivable_contact")):
-        if sensor in ix:
-            extras[key] = _onsets(samples[:, ix[sensor]][:, 0] > 0 if n else np.zeros(0, dtype=bool))
-    if extras.get("hazard_contacts") and outcome != "reached":
-        reason += f" ({extras['hazard_contacts']} contact(s) with hidden hazard rocks)"
-    planned_cum, planned_inc = _planned_series(scenario, scene.cells)
-    follower_s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(wp, axis=0).T))]) if len(wp) > 1 \
-        else np.zeros(1)
-    planned_energy = np.interp(progress, follower_s, planned_cum) if n else np.zeros(0)
-
-    inc_mean = inc_dist = None
-    inc = np.zeros(n)
-    planned_inc_series = np.full(n, np.nan)
-    if scene.sun_direction is not None and n:
-        inc = meters.incidence(samples[:, ix["panel_normal"]], scene.sun_direction)
-        inc_mean = float(inc.mean())
-        total = float(step_d.sum())
-        inc_dist = float((inc * step_d).sum() / total) if total > 0 else inc_mean
-        if planned_inc is not None:
-            planned_inc_series = planned_inc[np.clip(seg_of, 0, len(planned_inc) - 1)]
-    quat_xyzw = quat_wxyz[:, [1, 2, 3, 0]]
-    series = {
-        "time_s": time_s,
-        "position_m": pos,
-        "quat_xyzw": quat_xyzw,
-        "wheel_power_w": mech,
-        "electrical_power_w": elec,
-        "energy_j": energy,
-        "electrical_energy_j": electrical,
-        "planned_energy_j": planned_energy,
-        "incidence": inc,
-        "planned_incidence": planned_inc_series,
-        "speed_mps": speed,
-        "cross_track_m": xtrack,
-        "progress_m": progress,
-        "tilt_deg": tilt,
-        "rock_contact": contact.astype(np.int8),
-        "wheel_cmd_radps": cmd,
-    }
-    return EpisodeTrace(
-        algorithm=algorithm,
-        path_index=int(path_index),
-        cells=np.asarray(scene.cells),
-        outcome=outcome,
-        reason=reason,
-        distance_m=float(step_d.sum()),
-        energy_j=float(energy[-1]) if n else 0.0,
-        electrical_energy_j=float(electrical[-1]) if n else 0.0,
-        solar_incidence=inc_mean,
-        solar_incidence_distance=inc_dist,
-        duration_s=float(time_s[-1]) if n else 0.0,
-        max_cross_track_m=float(xtrack.max()) if n else 0.0,
-        rms_cross_track_m=float(np.sqrt(np.mean(xtrack**2))) if n else 0.0,
-        rock_contacts=contacts,
-        max_tilt_deg=float(tilt.max()) if n else 0.0,
-        series=series,
-        extras=extras,
-    )
-
-
-def _onsets(flag: np.ndarray) -> int:
-    """Number of times a 0/1 series switches on (a contact counted once however long it lasts)."""
-    return int(np.count_nonzero(flag[1:] & ~flag[:-1]) + (1 if len(flag) and flag[0] else 0))
-

@@ -182,6 +182,7 @@ def build_scene(
     crr: float | None = None,
     rover: RoverParams | None = None,
     truth: GroundTruth | None = None,
+    rocks_near: np.ndarray | None = None,
 ) -> Scene:
     """Build and compile the world of one episode.
 
@@ -208,6 +209,8 @@ def build_scene(
         A ground-truth world to drive instead of the map (:mod:`sim.world.truth`): its fine height
         grid is the heightfield (``upsample`` is then the truth's) and its hidden rocks near the path
         are built (:func:`sim.physics.rocks.add_hidden_rocks`); ``None``: the map is the world.
+    rocks_near
+        Cells whose surroundings get rocks (default ``cells``; a replanned drive passes every path so far).
 
     Raises
     ------
@@ -232,7 +235,7 @@ def build_scene(
     else:
         verts = hfield_vertices(cm.elevation_m, s, upsample)
     zmin, zrange = _add_terrain(spec, verts, (w * s, h * s))
-    near = near_path(cm.shape, cells, rock_margin_cells)
+    near = near_path(cm.shape, cells if rocks_near is None else rocks_near, rock_margin_cells)
     rock_cells = np.argwhere(np.asarray(cm.obstacle, dtype=bool) & near)
     add_map_rocks(spec, verts, rock_cells, s, upsample, zmin)
     hidden = add_hidden_rocks(spec, truth, near, zmin) if truth is not None else np.zeros(0, dtype=np.int64)

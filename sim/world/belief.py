@@ -18,6 +18,9 @@ from sim.world.truth import drivable_step_limit_m
 
 #: Cell status codes of :attr:`BeliefMap.status`.
 UNSEEN, SEEN_FREE, SEEN_BLOCKED = 0, 1, 2
+#: Hits kept per cell, the most recent (later scans are closer, so denser and more precise): the
+#: step estimate compares a cell's hits with its block's, so the cost per cell stays bounded.
+MAX_HITS_PER_CELL = 48
 #: Ground-plane refits of a cell's 3 x 3 block to the hits within half a step limit of the plane.
 PLANE_REFITS = 3
 #: Quantile of the block's hits (about the orbital tilt) that starts the ground plane.
@@ -157,7 +160,8 @@ class BeliefMap:
         uniq, first = np.unique(flat, return_index=True)
         for f, part in zip(uniq, np.split(pts, first[1:]), strict=True):
             old = self._points.get(int(f))
-            self._points[int(f)] = part.copy() if old is None else np.concatenate([old, part])
+            merged = part if old is None else np.concatenate([old, part])
+            self._points[int(f)] = merged[-MAX_HITS_PER_CELL:].copy()
         touched = np.zeros(self.shape, dtype=bool)
         touched.flat[uniq] = True
         pad = np.pad(touched, 1)
@@ -184,33 +188,52 @@ class BeliefMap:
 
     def _estimate(self, r: int, c: int, own: np.ndarray, block: np.ndarray) -> None:
         s = self.cell_size_m
-        xc, yc = (c + 0.5) * s, (r + 0.5) * s
-        a = np.stack([np.ones(len(block)), block[:, 0] - xc, block[:, 1] - yc], axis=-1)
-        # Ground plane: start from the orbital tilt through the block's low hits, then refit to the
-        # hits within half a step limit of the plane (rocks stand above it and are left out).
-        g0 = np.array([0.0, self._orbital_gx[r, c], self._orbital_gy[r, c]])
-        coef = g0.copy()
-        coef[0] = float(np.quantile(block[:, 2] - a @ g0, GROUND_QUANTILE))
-        rank = 3
-        for _ in range(PLANE_REFITS):
-            keep = np.abs(block[:, 2] - a @ coef) < 0.5 * self.step_limit_m
-            if keep.sum() < 3:
-                break
-            new, _, rank, _ = np.linalg.lstsq(a[keep], block[keep, 2], rcond=None)
-            if rank < 3:
-                break
-            coef = new
-        gx, gy = float(coef[1]), float(coef[2])  # the orbital tilt when the hits cannot fix a plane
-        slope = math.degrees(math.atan(math.hypot(gx, gy)))
-        detrended = own[:, 2] - gx * (own[:, 0] - xc) - gy * (own[:, 1] - yc)
-        block_z = block[:, 2] - gx * (block[:, 0] - xc) - gy * (block[:, 1] - yc)
-        local = _local_step(np.ascontiguousarray(own[:, :2]), detrended, np.ascontiguousarray(block[:, :2]),
-                            block_z, self.step_window_m)
-        above = float(detrended.max() - coef[0])
-        step = max(local, above)
+        step, slope, elev = _estimate_cell(np.ascontiguousarray(own), np.ascontiguousarray(block), (c + 0.5) * s,
+                                           (r + 0.5) * s, float(self._orbital_gx[r, c]),
+                                           float(self._orbital_gy[r, c]), self.step_limit_m, self.step_window_m)
         self.seen[r, c] = True
         self.step_m[r, c] = step
         self.slope_deg[r, c] = slope
-        self.elevation_m[r, c] = float(np.median(detrended))
+        self.elevation_m[r, c] = elev
         too_steep = self.max_slope_deg is not None and slope > self.max_slope_deg
         self.blocked[r, c] = bool(self.map_obstacle[r, c] or step > self.step_limit_m or too_steep)
+
+
+@numba.njit(cache=True)
+def _estimate_cell(own: np.ndarray, block: np.ndarray, xc: float, yc: float, gx0: float, gy0: float,
+                   step_limit_m: float, window_m: float) -> tuple[float, float, float]:
+    """Step (m), slope (deg) and ground elevation (m) of a cell from its hits and its 3 x 3 block's.
+
+    Ground plane: start from the orbital tilt through the block's low hits (quantile
+    :data:`GROUND_QUANTILE`), then refit (least squares, :data:`PLANE_REFITS` times) to the hits
+    within half a step limit of the plane: rocks stand above it and are left out. The step is the
+    larger of the cell's tallest hit above its neighbours within ``window_m`` and its tallest hit
+    above the plane; the elevation is the median of the cell's detrended hits.
+    """
+    n = block.shape[0]
+    dx = block[:, 0] - xc
+    dy = block[:, 1] - yc
+    c0, gx, gy = 0.0, gx0, gy0
+    c0 = np.quantile(block[:, 2] - gx * dx - gy * dy, GROUND_QUANTILE)
+    for _ in range(PLANE_REFITS):
+        ata = np.zeros((3, 3))
+        atb = np.zeros(3)
+        kept = 0
+        for i in range(n):
+            if abs(block[i, 2] - (c0 + gx * dx[i] + gy * dy[i])) < 0.5 * step_limit_m:
+                row = (1.0, dx[i], dy[i])
+                for a in range(3):
+                    atb[a] += row[a] * block[i, 2]
+                    for b in range(3):
+                        ata[a, b] += row[a] * row[b]
+                kept += 1
+        if kept < 3 or abs(np.linalg.det(ata)) < 1e-12 * max(1.0, ata[1, 1] * ata[2, 2]):
+            break
+        sol = np.linalg.solve(ata, atb)
+        c0, gx, gy = sol[0], sol[1], sol[2]
+    slope = math.degrees(math.atan(math.hypot(gx, gy)))
+    detrended = own[:, 2] - gx * (own[:, 0] - xc) - gy * (own[:, 1] - yc)
+    block_z = block[:, 2] - gx * dx - gy * dy
+    local = _local_step(own[:, :2].copy(), detrended, block[:, :2].copy(), block_z, window_m)
+    step = max(local, detrended.max() - c0)
+    return step, slope, float(np.median(detrended))
