@@ -240,6 +240,7 @@ def simulate(
                 if decision is not None:  # replanned: stop, take the new path, rebuild the rocks near it
                     plans.append(decision.cells)
                     follower = _follower(decision.cells, scenario, cp)
+                    follower.turning = not follower.done  # stop, face the new path's first move, then go
                     snap_prog = -1.0
                     if rebuild is not None:
                         scene = rebuild(np.concatenate(plans))
@@ -276,6 +277,7 @@ def simulate(
                     buf[:n], progress[:n], seg_of[:n], cmd[:n], dt_ctrl, plans, plan_of[:n])
     if navigator is not None:
         trace.extras.update(navigator.summary(executed_cells(trace.series["position_m"], cm.cell_size_m)))
+        trace.timeline.extend(navigator.events)
     return trace
 
 

@@ -6,9 +6,10 @@ ground-truth world. At the sensor's rate (simulated time) it casts a scan from t
 the primitives MuJoCo collides with) and folds the hits into the rover's belief
 (:class:`sim.world.belief.BeliefMap`: a cell is blocked when it holds a step taller than the
 drivable limit or a slope beyond the rover's, seen free otherwise; unseen cells keep the orbital
-map's values). When a cell of the remaining path becomes blocked in the belief
-(:func:`planner.replan.remaining_blocked`), or the remaining path's predicted energy on the belief
-moves by more than ``cost_change`` (:func:`planner.replan.cost_changed`), the rover stops and
+map's values; the step threshold has a margin, :data:`BELIEF_STEP_MARGIN`). When a cell of the
+remaining path becomes blocked in the belief (:func:`planner.replan.remaining_blocked`), or (for the
+energy-aware planners) the remaining path's predicted energy on the belief moves by more than
+``cost_change`` and :data:`MIN_COST_CHANGE_J` (:func:`planner.replan.cost_changed`), the rover stops and
 replans from its current cell on the belief (:class:`planner.replan.Replanner`: D* Lite for
 ``astar``, the paper's rules re-run for ``astar-norm`` / ``astar-po``, the front recomputed for
 ``pareto`` with the least-predicted-energy path taken every time) and follows the new path. A
@@ -38,6 +39,17 @@ if TYPE_CHECKING:
 
 #: Most sensor hits kept per scan for the recording (evenly subsampled).
 HITS_PER_SCAN_KEPT = 120
+#: The belief blocks a cell whose measured step exceeds the drivable limit times this margin. The
+#: step estimate carries the sub-cell roughness and the drivable rocks just under the limit; at a
+#: margin of 1.0, 5 of the 6 cells blocked near the start of ``paper-sim:3`` (world seed 0) held no
+#: hazard (measured steps 0.100-0.113 m against a 0.1 m limit) and walled the rover in.
+BELIEF_STEP_MARGIN = 1.15
+#: Hits a cell needs before the belief decides it (a far cell glimpsed by two or three rays flips
+#: between blocked and free as the rover approaches, and each flip was a replan).
+BELIEF_MIN_HITS = 8
+#: A cost change triggers a replan only above this many joules as well as above ``cost_change``
+#: (small energies on gentle terrain move by a quarter with a few centimetres of DEM error).
+MIN_COST_CHANGE_J = 100.0
 
 
 @dataclass(frozen=True)
@@ -95,7 +107,8 @@ class Navigator:
         self.scenario = scenario
         self.truth = truth
         self.config = config
-        self.belief = BeliefMap.from_scenario(scenario, step_limit_m=truth.step_limit_m)
+        self.belief = BeliefMap.from_scenario(scenario, step_limit_m=BELIEF_STEP_MARGIN * truth.step_limit_m,
+                                              min_hits=BELIEF_MIN_HITS)
         self.cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
         self.plans: list[dict[str, Any]] = [{"time_s": 0.0, "cells": self.cells.tolist()}]
         self.replans = 0
@@ -139,18 +152,17 @@ class Navigator:
         if len(hits) > HITS_PER_SCAN_KEPT:
             hits = hits[:: int(np.ceil(len(hits) / HITS_PER_SCAN_KEPT))]
         self.events.append({"time_s": time_s, "kind": "scan", "hits": hits,
-                            "blocked": np.asarray(update.newly_blocked), "seen": np.asarray(update.newly_seen)})
+                            "blocked": np.asarray(update.newly_blocked), "freed": np.asarray(update.newly_freed),
+                            "seen": np.asarray(update.newly_seen)})
         if self._replanner is None or self.replans >= self.config.max_replans:
             return None
         remaining = self.cells[max(0, int(seg)):]
-        blocked = self.belief.blocked
-        if not remaining_blocked(remaining, blocked) and not (
-                len(update.updated) and cost_changed(remaining, self.belief.elevation_m, self._energy(remaining),
-                                                     self.scenario, threshold=self.config.cost_change)):
-            return None
         cell = tuple(int(v) for v in world_to_cell(np.asarray(xy, dtype=float), self.scenario.costmap.cell_size_m))
-        mask = blocked.copy()
-        mask[cell] = False  # the rover is standing on it
+        mask = self.belief.blocked.copy()
+        mask[cell] = False  # the rover is standing on it: whatever the belief says, it can leave it
+        mask[tuple(remaining[0])] = False  # nor is the segment it is on blocked behind it
+        if not remaining_blocked(remaining, mask) and not self._cost_moved(remaining, update):
+            return None
         t0 = time.perf_counter()
         res = self._replanner.replan(cell, mask, self.belief.elevation_m)
         self.replan_time_s += time.perf_counter() - t0
@@ -163,6 +175,19 @@ class Navigator:
         self.plans.append({"time_s": time_s, "cells": self.cells.tolist(), "from": list(cell)})
         self.events.append({"time_s": time_s, "kind": "replan", "index": self.replans, "cells": self.cells})
         return Replan(self.cells)
+
+    def _cost_moved(self, remaining: np.ndarray, update: Any) -> bool:
+        """Whether the remaining path's predicted energy on the belief moved by more than ``cost_change``
+        and :data:`MIN_COST_CHANGE_J` (never for ``astar``, whose cost is length alone)."""
+        if self.config.algorithm == "astar" or not len(update.updated):
+            return False
+        reference = self._energy(remaining)
+        if not cost_changed(remaining, self.belief.elevation_m, reference, self.scenario,
+                            threshold=self.config.cost_change):
+            return False
+        sc = self.scenario
+        now = path_energy_j(remaining, self.belief.elevation_m, sc.costmap.cell_size_m, sc.rover, sc.gravity_mps2)
+        return abs(now - reference) > MIN_COST_CHANGE_J
 
     def _energy(self, cells: np.ndarray) -> float:
         """Predicted energy of (part of) the current plan on the elevation it was planned on."""

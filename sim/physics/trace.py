@@ -30,6 +30,8 @@ class EpisodeTrace:
     ``extras`` holds what a ground-truth world adds to the episode (``hazard_contacts``,
     ``drivable_contacts``; with replanning the replans, sensed cells, executed cells, ...); it is
     empty when the map is the world, so such an episode's JSON is what it always was.
+    ``timeline`` holds the navigator's events over simulated time (scans with their hits and the
+    belief's changes, replans with their paths) for the recording; it is not part of the JSON.
     """
 
     algorithm: str
@@ -49,6 +51,7 @@ class EpisodeTrace:
     max_tilt_deg: float
     series: dict[str, np.ndarray] = field(default_factory=dict)
     extras: dict[str, Any] = field(default_factory=dict)
+    timeline: list[dict[str, Any]] = field(default_factory=list)
 
     def summary(self) -> dict[str, Any]:
         """The ``simulated`` object of ``rover.run/1``."""

@@ -44,6 +44,7 @@ from typing import TYPE_CHECKING, Any
 
 from planner.errors import InputError
 from sim.recording.blueprint import blueprint
+from sim.recording.navigation import log_navigation
 from sim.recording.rrdfile import package_version
 from sim.recording.runfiles import ensure_log_dir
 from sim.recording.series import episode_name, log_episode
@@ -206,6 +207,7 @@ class RunRecording:
             name = f"{name}.{index}"
         self._episodes.add(name)
         log_episode(self._rec, self._scenario, self._algorithms, name, trace)
+        log_navigation(self._rec, self._scenario, self._algorithms, name, trace)
 
     def log_summary(self, markdown: str) -> None:
         """Log the run's summary (a markdown table of planned vs simulated) to ``summary``."""
