@@ -277,7 +277,7 @@ def test_numba_march_matches_mujoco_multiray() -> None:
     """Same heightfield and rock ellipsoids: hit flags agree and distances within 1 cm on every ray."""
     sc = mars(shape=(12, 12), relief_m=MARS_RELIEF_M * 0.12)
     t = build_ground_truth(sc, WorldParams.mars(rock_k=0.1), seed=4)
-    sensor = RangeSensor()
+    sensor = RangeSensor(n_azimuth=60, n_elevation=30)  # 1,800 rays
     pose = np.array([6.3, 6.1])
     res = scan(t, pose, 0.6, sensor=sensor)
     model, rock_of_geom = ray_model(t, pose, sensor.range_m)

@@ -147,7 +147,7 @@ class BeliefMap:
         return self._points.get(int(cell[0]) * self.shape[1] + int(cell[1]), np.zeros((0, 3)))
 
     def integrate(self, result: ScanResult) -> BeliefUpdate:
-        """Add a scan's hits and re-estimate the cells they touch (and their neighbours)."""
+        """Add a scan's hits and re-estimate the cells they fall in."""
         h, w = self.shape
         s = self.cell_size_m
         pts = np.asarray(result.points)[np.asarray(result.hit)]
@@ -162,13 +162,10 @@ class BeliefMap:
             old = self._points.get(int(f))
             merged = part if old is None else np.concatenate([old, part])
             self._points[int(f)] = merged[-MAX_HITS_PER_CELL:].copy()
-        touched = np.zeros(self.shape, dtype=bool)
-        touched.flat[uniq] = True
-        pad = np.pad(touched, 1)
-        affected = np.zeros_like(touched)
-        for dr in (-1, 0, 1):
-            for dc in (-1, 0, 1):
-                affected |= pad[1 + dr : h + 1 + dr, 1 + dc : w + 1 + dc]
+        # Only the cells with new hits are re-estimated: a neighbour's estimate would move a little with
+        # its block, but its own hits decide its step, and re-estimating the 3 x 3 halo cost 9 times more.
+        affected = np.zeros(self.shape, dtype=bool)
+        affected.flat[uniq] = True
         was_blocked = self.blocked.copy()
         was_seen = self.seen.copy()
         updated = []

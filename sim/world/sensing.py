@@ -74,8 +74,8 @@ class RangeSensor:
     """
 
     fov_h_deg: float = 90.0
-    n_azimuth: int = 60
-    n_elevation: int = 30
+    n_azimuth: int = 45
+    n_elevation: int = 20
     range_m: float = 5.0
     mast_height_m: float = 0.55
     rate_hz: float = 1.0
