@@ -6,20 +6,22 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from planner.label_heap import LABEL_ROW, STATUS_OK, STATUS_TOO_MANY, append_int, grow_f, heap_pop, heap_push
+from planner.label_heap import BOA_ROW, STATUS_OK, STATUS_TOO_MANY, append_int, grow_f, grow_f2, heap_pop, heap_push
 
 
 @njit(cache=True)
 def boa_kernel(succ, c1, c2, h1, h2, start, goal, tol2, eps, max_labels):  # noqa: ANN001, ANN201
-    """BOA*; returns (status, solution labels, label cell, label parent, expanded, generated).
+    """BOA*; returns (status, solution labels, label cell, label parent, expanded, generated, open peak).
 
-    The open list is an array-based ``ARITY``-ary heap of rows ``(f1, f2, id, g1, g2, cell)``; the
-    row past the end is scratch. Labels keep only their cell and parent (for the paths).
+    Labels keep only their cell and parent (``int32`` each, for the paths), in arrays that grow by
+    doubling. The open list is an array-based ``ARITY``-ary heap of rows ``(f1, f2, id, g1, g2)``
+    (the cell is ``st[id]``) that grows by doubling with the number of *open* labels, not of all
+    labels; the row past the end is scratch. ``open peak`` is the largest number of open rows.
     """
     cap = min(1024, max_labels)
     st = np.empty(cap, dtype=np.int32)
     par = np.empty(cap, dtype=np.int32)
-    hp = np.empty((cap + 1, LABEL_ROW))
+    hp = np.empty((min(1024, max_labels) + 1, BOA_ROW))
     n = succ.shape[0]
     g2min = np.full(n, np.inf)
     sols = np.empty(64, dtype=np.int32)
@@ -31,8 +33,8 @@ def boa_kernel(succ, c1, c2, h1, h2, start, goal, tol2, eps, max_labels):  # noq
     hp[0, 2] = 0.0
     hp[0, 3] = 0.0
     hp[0, 4] = 0.0
-    hp[0, 5] = start
     hsize = 1
+    peak = 1
     nlab = 1
     expanded = 0
     one_eps = 1.0 + eps
@@ -41,8 +43,8 @@ def boa_kernel(succ, c1, c2, h1, h2, start, goal, tol2, eps, max_labels):  # noq
         lab = int(hp[0, 2])
         g1 = hp[0, 3]
         g2 = hp[0, 4]
-        s = int(hp[0, 5])
-        hsize = heap_pop(hp, hsize, 3, LABEL_ROW)
+        s = st[lab]
+        hsize = heap_pop(hp, hsize, 3, BOA_ROW)
         # (1 + eps) f2 may overflow to inf for a huge eps: before the first solution g2min[goal]
         # is inf too, and inf >= inf must not prune (every label would go)
         if g2 + tol2 >= g2min[s] or (nsol > 0 and one_eps * f2 + tol2 >= g2min[goal]):
@@ -68,22 +70,21 @@ def boa_kernel(succ, c1, c2, h1, h2, start, goal, tol2, eps, max_labels):  # noq
             ng1 = g1 + c1[s, k]
             if nlab == cap:
                 if cap >= max_labels:
-                    return STATUS_TOO_MANY, sols[:nsol], st[:nlab], par[:nlab], expanded, nlab
+                    return STATUS_TOO_MANY, sols[:nsol], st[:nlab], par[:nlab], expanded, nlab, peak
                 cap = min(2 * cap, max_labels)
                 st = grow_f(st, cap)
                 par = grow_f(par, cap)
-                grown = np.empty((cap + 1, LABEL_ROW))
-                grown[:hsize] = hp[:hsize]
-                hp = grown
+            if hsize + 1 == hp.shape[0]:
+                hp = grow_f2(hp, 2 * hsize + 1)
             st[nlab] = t
             par[nlab] = lab
-            tmp = cap
+            tmp = hp.shape[0] - 1
             hp[tmp, 0] = ng1 + ht1
             hp[tmp, 1] = nf2
             hp[tmp, 2] = nlab
             hp[tmp, 3] = ng1
             hp[tmp, 4] = ng2
-            hp[tmp, 5] = t
-            hsize = heap_push(hp, hsize, 3, LABEL_ROW)
+            hsize = heap_push(hp, hsize, 3, BOA_ROW)
+            peak = max(peak, hsize)
             nlab += 1
-    return STATUS_OK, sols[:nsol], st[:nlab], par[:nlab], expanded, nlab
+    return STATUS_OK, sols[:nsol], st[:nlab], par[:nlab], expanded, nlab, peak

@@ -31,6 +31,7 @@ def append_int(a, n, value):  # noqa: ANN001, ANN202
 
 @njit(cache=True)
 def grow_f2(a: np.ndarray, cap: int) -> np.ndarray:
+    """A ``cap``-row copy of 2-D ``a`` (rows past ``a``'s uninitialised)."""
     out = np.empty((cap, a.shape[1]), dtype=a.dtype)
     out[: a.shape[0]] = a
     return out
@@ -38,8 +39,8 @@ def grow_f2(a: np.ndarray, cap: int) -> np.ndarray:
 
 #: Arity of the open lists (a 4-ary heap is shallower and reads children from one row block).
 ARITY = 4
-#: Columns of a BOA* open-list row: f1, f2, label id (tie-break), g1, g2, cell.
-LABEL_ROW = 6
+#: Columns of a BOA* open-list row: f1, f2, label id (tie-break), g1, g2 (the cell is the label's).
+BOA_ROW = 5
 
 
 @njit(cache=True, inline="always")

@@ -48,28 +48,30 @@ compiled with ``cache=True`` and warmed on a tiny grid before the clock starts).
 from __future__ import annotations
 
 import time
+import weakref
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-import scipy.sparse as sp
 from numba import njit
-from scipy.sparse.csgraph import dijkstra
 
+from planner.backward_kernel import backward_dijkstra, reverse_table
 from planner.boa_kernel import boa_kernel
 from planner.errors import FrontTooLarge, InputError
-from planner.label_heap import LABEL_ROW, STATUS_OK, STATUS_TOO_MANY
+from planner.label_heap import BOA_ROW, STATUS_OK, STATUS_TOO_MANY
 from planner.lattice import SearchGraph, search_graph
 from planner.ltmoa_kernel import ltmoa_kernel
 from planner.objectives import OBJECTIVE_NAMES, MoveTables, path_objectives
 from planner.pareto import hypervolume, nondominated_mask, reference_point
 from planner.problem import SearchOutput, SearchProblem
 
-#: Share of the available memory the label arrays may take by default (growth by doubling can
-#: briefly need 1.5 times that).
-MEMORY_SHARE = 0.25
-#: Upper bound of the default label bound, whatever the memory.
-MAX_LABELS_CAP = 200_000_000
+#: Share of the available memory (``MemAvailable``) the search state may take by default
+#: (``--memory-fraction``); see :func:`label_bytes`.
+MEMORY_FRACTION = 0.5
+#: Upper bound of the label bound, whatever the memory: label ids are ``int32``.
+MAX_LABELS_CAP = 2**31 - 1
+#: Measured peak bytes per generated BOA* label (see :func:`label_bytes`).
+BOA_LABEL_BYTES = 24
 #: Relative tolerance of cost comparisons (see the module docstring).
 REL_TOL = 1e-9
 #: Default heuristic on the heading lattice (see :func:`search`).
@@ -113,21 +115,19 @@ def _unwind(sols, st, par):  # noqa: ANN001, ANN202
 def backward_heuristics(succ: np.ndarray, costs: Sequence[np.ndarray], goal: int) -> np.ndarray:
     """Exact cost-to-goal of every cell for each objective (``inf`` where the goal is unreachable).
 
-    One backward Dijkstra per objective over the graph of ``succ`` (zero-cost moves are edges:
-    ``scipy.sparse.csgraph`` keeps explicit zeros of a sparse matrix).
+    One compiled backward Dijkstra per objective over the reversed graph of ``succ`` (built once,
+    :mod:`planner.backward_kernel`; zero-cost moves are edges).
 
     Returns
     -------
     numpy.ndarray
         ``(len(costs), n)`` float array.
     """
-    n = succ.shape[0]
-    src, k = np.nonzero(succ >= 0)
-    tgt = succ[src, k]
-    out = np.empty((len(costs), n))
+    succ = np.ascontiguousarray(succ, dtype=np.int32)
+    ptr, src, move = reverse_table(succ)
+    out = np.empty((len(costs), succ.shape[0]))
     for j, c in enumerate(costs):
-        graph = sp.csr_matrix((np.asarray(c, dtype=float)[src, k], (tgt, src)), shape=(n, n))
-        out[j] = dijkstra(graph, directed=True, indices=goal)
+        out[j] = backward_dijkstra(ptr, src, move, np.ascontiguousarray(c, dtype=np.float64), int(goal))
     return out
 
 
@@ -183,16 +183,23 @@ def check_objectives(objectives: Sequence[str] | str, tables: MoveTables) -> tup
 
 
 def label_bytes(d: int, boa: bool) -> int:
-    """Bytes of search state per label: cell, parent, open-list row (and LTMOA*'s front entry, with
-    room for the staircases' slack)."""
-    return 8 + 8 * LABEL_ROW if boa else 8 + 8 * d + 8 * (d + 1) + 64
+    """Bytes of search state per generated label (what :func:`default_max_labels` divides by).
+
+    BOA*: 8 (cell and parent, ``int32``) plus one 40-byte open-list row for the share of labels
+    open at the peak, with the doubling slack of both arrays (:data:`BOA_LABEL_BYTES`, measured).
+    LTMOA*: cell, parent, a ``d + 1`` float open-list row and a front entry per label, with room
+    for the staircases' slack.
+    """
+    return BOA_LABEL_BYTES if boa else 8 + 8 * d + 8 * (d + 1) + 64
 
 
-def default_max_labels(d: int, boa: bool) -> int:
-    """Label bound that keeps the label arrays within :data:`MEMORY_SHARE` of the available memory."""
+def default_max_labels(d: int, boa: bool, memory_fraction: float | None = None) -> int:
+    """Label bound that keeps the search state within ``memory_fraction`` (default
+    :data:`MEMORY_FRACTION`) of the available memory."""
     from planner.costmap import available_memory_bytes
 
-    return int(min(MAX_LABELS_CAP, MEMORY_SHARE * available_memory_bytes() // label_bytes(d, boa)))
+    share = MEMORY_FRACTION if memory_fraction is None else float(memory_fraction)
+    return max(1, int(min(MAX_LABELS_CAP, share * available_memory_bytes() // label_bytes(d, boa))))
 
 
 _WARM = False
@@ -207,11 +214,104 @@ def _warm() -> None:
 
     succ = np.ascontiguousarray(neighbour_table(np.ones((2, 2), dtype=bool)), dtype=np.int32).copy()
     c = np.ones((4, 8))
-    h = np.zeros(4)
-    status, sols, st, par, _, _ = boa_kernel(succ, c, c, h, h, 0, 3, 1e-9, 0.0, 100)
+    h = backward_heuristics(succ, [c], 3)[0]
+    status, sols, st, par, _, _, _ = boa_kernel(succ, c, c, h, h, 0, 3, 1e-9, 0.0, 100)
     _unwind(sols, st, par)
     ltmoa_kernel(succ, np.ones((3, 4, 8)), np.zeros((3, 4)), 0, 3, np.full(3, 1e-9), 0.0, 100)
     _WARM = True
+
+
+#: Per-problem cache of search graphs, tolerances and heuristics (problems are immutable: their
+#: tables are read-only, and a changed map is a new problem). Keyed weakly by the problem.
+_CACHE: weakref.WeakKeyDictionary[SearchProblem, dict[tuple, tuple]] = weakref.WeakKeyDictionary()
+
+
+def clear_cache(problem: SearchProblem | None = None) -> None:
+    """Forget the cached graphs and heuristics of ``problem`` (of every problem with ``None``)."""
+    if problem is None:
+        _CACHE.clear()
+    else:
+        _CACHE.pop(problem, None)
+
+
+def _prepared(problem: SearchProblem, names: tuple[str, ...], heading: bool | None,
+              heuristic: str) -> tuple[SearchGraph, np.ndarray, np.ndarray, float, float, bool]:
+    """(graph, tolerances, heuristics, graph time, heuristic time, cached) for one search setting."""
+    key = (names, heading, heuristic, problem.start_index, problem.goal_index)
+    per = _CACHE.setdefault(problem, {})
+    if key in per:
+        graph, tol, heur = per[key]
+        return graph, tol, heur, 0.0, 0.0, True
+    tables = problem.tables
+    t0 = time.perf_counter()
+    graph = search_graph(tables, names, problem.start_index, problem.goal_index, heading)
+    t_graph = time.perf_counter() - t0
+    ok = graph.succ >= 0
+    if any((c[ok] < 0).any() for c in graph.costs):
+        raise InputError("pareto needs non-negative move costs (switch regeneration off for energy)")
+    tol = tolerances(graph.costs, graph.succ, problem.scenario.costmap.shape)
+    t1 = time.perf_counter()
+    heur = search_heuristics(graph, tables, names, heuristic == "lattice")
+    t_heur = time.perf_counter() - t1
+    per[key] = (graph, tol, heur)
+    return graph, tol, heur, t_graph, t_heur, False
+
+
+def run_kernel(succ: np.ndarray, costs: Sequence[np.ndarray], heur: np.ndarray, start: int, goal: int,
+               tol: np.ndarray, eps: float, max_labels: int, boa: bool) -> tuple:
+    """One BOA* or LTMOA* run: (status, solution labels, label cells, parents, expanded, generated,
+    peak open rows)."""
+    if not np.isfinite(heur[0, start]):
+        return STATUS_OK, np.zeros(0, np.int32), None, None, 0, 0, 0
+    if boa:
+        return boa_kernel(succ, costs[0], costs[1], heur[0], heur[1], start, goal, tol[1], eps, int(max_labels))
+    out = ltmoa_kernel(succ, np.stack(costs), np.ascontiguousarray(heur), start, goal, tol, eps, int(max_labels))
+    return (*out, -1)
+
+
+def front_on_graph(succ: np.ndarray, costs: Sequence[np.ndarray], start: int, goal: int,
+                   epsilon: float = 0.0, max_labels: int | None = None,
+                   shape: tuple[int, int] | None = None) -> dict[str, Any]:
+    """The search of :func:`search` on a bare graph (``succ`` and per-move cost tables, no scenario):
+    heuristics, then BOA* (two objectives) or LTMOA*; for benchmarks against other implementations.
+
+    Returns a dict: ``vectors`` (cost vector of each solution label, in the order found),
+    ``expanded``, ``generated``, ``open_peak`` and ``kernel_bytes`` (the bytes of the label and
+    open-list arrays at their peak, :func:`kernel_bytes`). ``shape`` is the grid's, for the
+    tolerances (default: a square grid of ``len(succ)`` cells).
+    """
+    _warm()
+    succ = np.ascontiguousarray(succ, dtype=np.int32)
+    costs = [np.ascontiguousarray(c, dtype=np.float64) for c in costs]
+    boa = len(costs) == 2
+    if max_labels is None:
+        max_labels = default_max_labels(len(costs), boa)
+    side = int(np.ceil(np.sqrt(succ.shape[0])))
+    tol = tolerances(costs, succ, shape or (side, side))
+    heur = backward_heuristics(succ, costs, goal)
+    status, sols, st, par, expanded, generated, peak = run_kernel(succ, costs, heur, start, goal, tol,
+                                                                 float(epsilon), max_labels, boa)
+    if status == STATUS_TOO_MANY:
+        raise FrontTooLarge(f"the Pareto search passed its bound of {int(max_labels):,} labels")
+    vectors = np.zeros((len(sols), len(costs)))
+    if len(sols):
+        flat, offsets = _unwind(sols, st, par)
+        a, b = flat[:-1], flat[1:]
+        moves = np.argmax(succ[a] == b[:, None], axis=1)
+        path = np.searchsorted(offsets, np.arange(len(a)), side="right") - 1  # path of each pair
+        inside = np.arange(len(a)) < offsets[path + 1] - 1  # pairs that are a move of one path
+        for j, c in enumerate(costs):
+            vectors[:, j] = np.bincount(path[inside], c[a[inside], moves[inside]], minlength=len(sols))
+    return {"vectors": vectors, "expanded": int(expanded), "generated": int(generated), "open_peak": int(peak),
+            "kernel_bytes": kernel_bytes(int(generated), int(peak), len(costs))}
+
+
+def kernel_bytes(generated: int, open_peak: int, d: int) -> int:
+    """Peak bytes of BOA*'s label and open-list arrays after ``generated`` labels with at most
+    ``open_peak`` open: both grow by doubling and a growth step holds the old and new arrays."""
+    cap = 1 << max(10, int(generated - 1).bit_length())
+    rows = 1 << max(10, int(open_peak).bit_length())
+    return 8 * cap + 8 * BOA_ROW * rows
 
 
 def search(
@@ -222,6 +322,7 @@ def search(
     method: str = "auto",
     heading: bool | None = None,
     heuristic: str = HEURISTIC,
+    memory_fraction: float | None = None,
 ) -> SearchOutput:
     """The Pareto set of start-goal paths of ``problem`` for additive ``objectives``.
 
@@ -234,8 +335,11 @@ def search(
     epsilon
         ``None`` or 0 for the exact front; ``E > 0`` for an epsilon-approximate one.
     max_labels
-        Memory bound (default :func:`default_max_labels`); exceeding it raises
+        Memory bound in labels (default :func:`default_max_labels`); exceeding it raises
         :class:`planner.errors.FrontTooLarge`.
+    memory_fraction
+        Without ``max_labels``: the share of the available memory the search state may take
+        (default :data:`MEMORY_FRACTION`).
     method
         ``auto`` (BOA* for two objectives, LTMOA* otherwise), ``boa`` or ``ltmoa``.
     heading
@@ -270,39 +374,24 @@ def search(
     if heuristic not in ("lattice", "cell"):
         raise InputError(f"unknown pareto heuristic {heuristic!r} (lattice, cell)")
     use_boa = method == "boa" or (method == "auto" and len(names) == 2)
+    if memory_fraction is not None and not (0 < float(memory_fraction) <= 1):
+        raise InputError(f"memory_fraction must be in (0, 1], got {memory_fraction!r}")
     if max_labels is None:
-        max_labels = default_max_labels(len(names), use_boa)
-    if int(max_labels) < 1:
-        raise InputError(f"max_labels must be positive, got {max_labels}")
+        max_labels = default_max_labels(len(names), use_boa, memory_fraction)
+    if not (1 <= int(max_labels) <= MAX_LABELS_CAP):
+        raise InputError(f"max_labels must be from 1 to {MAX_LABELS_CAP:,}, got {max_labels}")
     _warm()
 
-    start, goal = problem.start_index, problem.goal_index
     t0 = time.perf_counter()
-    graph = search_graph(tables, names, start, goal, heading)
-    t_graph = time.perf_counter() - t0
-    succ, costs = graph.succ, list(graph.costs)
-    if any((c[succ >= 0] < 0).any() for c in costs):
-        raise InputError("pareto needs non-negative move costs (switch regeneration off for energy)")
-    shape = problem.scenario.costmap.shape
-    tol = tolerances(costs, succ, shape)
-
-    t1 = time.perf_counter()
-    heur = search_heuristics(graph, tables, names, heuristic == "lattice")
-    t_heur = time.perf_counter() - t1
-    if not np.isfinite(heur[0, graph.start]):
-        status, sols, st, par, expanded, generated = STATUS_OK, np.zeros(0, np.int32), None, None, 0, 0
-    elif use_boa:
-        status, sols, st, par, expanded, generated = boa_kernel(
-            succ, costs[0], costs[1], heur[0], heur[1], graph.start, graph.goal, tol[1], eps, int(max_labels)
-        )
-    else:
-        status, sols, st, par, expanded, generated = ltmoa_kernel(
-            succ, np.stack(costs), np.ascontiguousarray(heur), graph.start, graph.goal, tol, eps, int(max_labels)
-        )
+    graph, tol, heur, t_graph, t_heur, cached = _prepared(problem, names, heading, heuristic)
+    succ = graph.succ
+    status, sols, st, par, expanded, generated, peak = run_kernel(
+        succ, graph.costs, heur, graph.start, graph.goal, tol, eps, int(max_labels), use_boa)
     if status == STATUS_TOO_MANY:
         raise FrontTooLarge(
             f"the Pareto search passed its bound of {int(max_labels):,} labels ({len(sols)} front paths so far); "
-            "try --epsilon 0.01 for an approximate front, or fewer objectives"
+            "raise it with --max-labels or --memory-fraction, try --epsilon 0.01 for an approximate front, "
+            "or fewer objectives"
         )
     if len(sols):
         flat, offsets = _unwind(sols, st, par)
@@ -331,6 +420,8 @@ def search(
         "tolerance": [float(x) for x in tol],
         "heuristic_time_s": t_heur,
         "graph_time_s": t_graph,
+        "cached": cached,
+        "max_labels": int(max_labels),
         "front_objectives": [[float(x) for x in v] for v in front],
     }
     if len(front):

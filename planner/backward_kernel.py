@@ -1,0 +1,99 @@
+"""Backward Dijkstra over a successor table, compiled: the exact cost-to-goal heuristics of
+:mod:`planner.mosearch`.
+
+The reversed graph is built once per table (:func:`reverse_table`, a CSR of the moves into each
+state) and shared by the objectives; each objective is then one Dijkstra with an indexed binary heap
+(decrease-key, at most one entry per state). Zero-cost moves are ordinary edges. On a 100x100 map
+this takes about a tenth of the time of building a ``scipy.sparse`` matrix and running
+``scipy.sparse.csgraph.dijkstra`` per objective, and it never allocates ``O(edges)`` floats.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def reverse_table(succ):  # noqa: ANN001, ANN201
+    """``(ptr, src, move)``: the moves into state ``t`` are ``succ[src[j], move[j]] == t`` for
+    ``ptr[t] <= j < ptr[t + 1]``."""
+    n, m = succ.shape
+    ptr = np.zeros(n + 1, dtype=np.int64)
+    for s in range(n):
+        for k in range(m):
+            t = succ[s, k]
+            if t >= 0:
+                ptr[t + 1] += 1
+    for t in range(n):
+        ptr[t + 1] += ptr[t]
+    fill = ptr[:-1].copy()
+    src = np.empty(ptr[n], dtype=np.int32)
+    move = np.empty(ptr[n], dtype=np.int8)
+    for s in range(n):
+        for k in range(m):
+            t = succ[s, k]
+            if t >= 0:
+                j = fill[t]
+                src[j] = s
+                move[j] = k
+                fill[t] = j + 1
+    return ptr, src, move
+
+
+@njit(cache=True)
+def backward_dijkstra(ptr, src, move, cost, goal):  # noqa: ANN001, ANN201
+    """Cost-to-``goal`` of every state over the reversed graph (``inf`` where it cannot reach it)."""
+    n = ptr.shape[0] - 1
+    dist = np.full(n, np.inf)
+    pos = np.full(n, -1, dtype=np.int32)  # heap position, -1 not queued, -2 settled
+    heap = np.empty(n, dtype=np.int32)
+    dist[goal] = 0.0
+    heap[0] = goal
+    pos[goal] = 0
+    size = 1
+    while size > 0:
+        u = heap[0]
+        pos[u] = -2
+        size -= 1
+        if size > 0:  # sift the last entry down from the root
+            x = heap[size]
+            dx = dist[x]
+            i = 0
+            while True:
+                c = 2 * i + 1
+                if c >= size:
+                    break
+                if c + 1 < size and dist[heap[c + 1]] < dist[heap[c]]:
+                    c += 1
+                if dist[heap[c]] < dx:
+                    heap[i] = heap[c]
+                    pos[heap[i]] = i
+                    i = c
+                else:
+                    break
+            heap[i] = x
+            pos[x] = i
+        du = dist[u]
+        for j in range(ptr[u], ptr[u + 1]):
+            v = src[j]
+            if pos[v] == -2:
+                continue
+            nd = du + cost[v, move[j]]
+            if nd < dist[v]:
+                dist[v] = nd
+                i = pos[v]
+                if i < 0:
+                    i = size
+                    size += 1
+                while i > 0:  # sift up
+                    p = (i - 1) // 2
+                    if dist[heap[p]] > nd:
+                        heap[i] = heap[p]
+                        pos[heap[i]] = i
+                        i = p
+                    else:
+                        break
+                heap[i] = v
+                pos[v] = i
+    return dist
