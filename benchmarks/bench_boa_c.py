@@ -76,31 +76,53 @@ def write_dimacs(path: Path, succ: np.ndarray, costs: list[np.ndarray]) -> None:
         np.savetxt(fh, rows, fmt="%d")
 
 
-def run_c(boa: Path, graph: Path, start: int, goal: int, repeat: int) -> dict[str, Any]:
-    """Best-of-``repeat`` runtime of the C program (its own clock) and its peak RSS."""
-    best, out = np.inf, ""
-    for _ in range(repeat):
-        proc = subprocess.run([str(boa), str(graph), str(start + 1), str(goal + 1)], capture_output=True,
-                              text=True, check=True)
-        out = proc.stdout.strip().splitlines()[-1]
-        best = min(best, float(out.split(";")[3]) / 1e3)
-    fields = out.split(";")
+def run_c(boa: Path, graph: Path, start: int, goal: int) -> dict[str, Any]:
+    """One run of the C program: its own runtime, front size, labels and the children's peak RSS."""
+    proc = subprocess.run([str(boa), str(graph), str(start + 1), str(goal + 1)], capture_output=True,
+                          text=True, check=True)
+    fields = proc.stdout.strip().splitlines()[-1].split(";")
     rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024
-    return {"c_s": best, "c_paths": int(fields[2]), "c_generated": int(fields[4]), "c_max_rss_bytes": rss}
+    return {"c_s": float(fields[3]) / 1e3, "c_paths": int(fields[2]), "c_generated": int(fields[4]),
+            "c_max_rss_bytes": rss}
 
 
-def run_ours(problem: Any, succ: np.ndarray, costs: list[np.ndarray], start: int, goal: int,
-             repeat: int) -> dict[str, Any]:
-    """Best-of-``repeat`` time of ``pareto``'s heuristics and search on the rounded graph."""
+def run_ours(succ: np.ndarray, costs: list[np.ndarray], start: int, goal: int, shape: tuple[int, int]
+             ) -> dict[str, Any]:
+    """One run of ``pareto``'s heuristics and search on the rounded graph (compiled beforehand)."""
+    t0 = time.perf_counter()
+    res = front_on_graph(succ, costs, start, goal, shape=shape)
+    return {"pareto_s": time.perf_counter() - t0, "pareto_paths": len(res["vectors"]),
+            "labels_generated": res["generated"], "open_peak": res["open_peak"],
+            "kernel_bytes": res["kernel_bytes"]}
+
+
+def measure(name: str, scenario: Scenario, boa: Path | None, repeat: int, tmp: Path) -> dict[str, Any]:
+    """Both searches on one map, alternating, best of ``repeat`` each."""
+    problem, succ, costs, start, goal = rounded_graph(scenario)
+    shape = problem.scenario.costmap.shape
     front_on_graph(succ[:4].clip(-1, 3), [c[:4] for c in costs], 0, 3)  # compiled outside the clock
-    best, res = np.inf, None
+    graph = tmp / f"{name}.txt"
+    if boa is not None:
+        write_dimacs(graph, succ, costs)
+    row: dict[str, Any] = {}
     for _ in range(repeat):
-        t0 = time.perf_counter()
-        res = front_on_graph(succ, costs, start, goal)
-        best = min(best, time.perf_counter() - t0)
-    t_search = min(search(problem, NAMES).time_s for _ in range(repeat))
-    return {"pareto_s": best, "pareto_paths": len(res["vectors"]), "labels_generated": res["generated"],
-            "kernel_bytes": res["kernel_bytes"], "search_float_s": t_search}
+        ours = run_ours(succ, costs, start, goal, shape)
+        ours["pareto_s"] = min(ours["pareto_s"], row.get("pareto_s", np.inf))
+        row.update(ours)
+        if boa is not None:
+            c = run_c(boa, graph, start, goal)
+            c["c_s"] = min(c["c_s"], row.get("c_s", np.inf))
+            row.update(c)
+    if boa is None:
+        row["c_s"], row["c_paths"] = REFERENCE[name]
+        row["c_reference"] = True
+    else:
+        graph.unlink()
+    row["search_float_s"] = min(search(problem, NAMES).time_s for _ in range(min(repeat, 3)))
+    if row.get("c_paths") is not None:
+        assert row["c_paths"] == row["pareto_paths"], f"{name}: fronts differ ({row})"
+    row["ratio"] = row["pareto_s"] / row["c_s"] if row.get("c_s") else None
+    return row
 
 
 def run(boa: Path | None, repeat: int, big: bool, seed: int) -> dict[str, Any]:
@@ -111,20 +133,8 @@ def run(boa: Path | None, repeat: int, big: bool, seed: int) -> dict[str, Any]:
         maps["big1000"] = lambda: load_scenario(str(write_big_map(tmp / "big1000.npz")))
     out: dict[str, Any] = {}
     for name, make in maps.items():
-        problem, succ, costs, start, goal = rounded_graph(make())
-        row = run_ours(problem, succ, costs, start, goal, repeat if name != "big1000" else 1)
-        if boa is not None:
-            graph = tmp / f"{name}.txt"
-            write_dimacs(graph, succ, costs)
-            row.update(run_c(boa, graph, start, goal, repeat if name != "big1000" else 1))
-            graph.unlink()
-        else:
-            row["c_s"], row["c_paths"] = REFERENCE[name]
-            row["c_reference"] = True
-        if row.get("c_paths") is not None:
-            assert row["c_paths"] == row["pareto_paths"], f"{name}: fronts differ ({row})"
-        row["ratio"] = row["pareto_s"] / row["c_s"] if row.get("c_s") else None
-        out[name] = row
+        reps = 1 if name == "big1000" else repeat * (5 if name == "mars" else 1)
+        out[name] = measure(name, make(), boa, reps, tmp)
     return out
 
 
@@ -145,7 +155,8 @@ def main() -> int:
     """Command line of the benchmark."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--boa", type=Path, default=None, help="the C code's boa program (built outside this repository)")
-    ap.add_argument("--repeat", type=int, default=3, help="runs of each search (best time kept; 1 on 1000x1000)")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="runs of each search, alternating (best time kept; 5x on mars, 1 on 1000x1000)")
     ap.add_argument("--big", action="store_true", help="also the 1000x1000 map (minutes, several GB)")
     ap.add_argument("--seed", type=int, default=0, help="seed of the 300x300 map")
     ap.add_argument("--json", type=Path, default=None, help="also write the numbers to this file")

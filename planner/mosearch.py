@@ -154,12 +154,32 @@ def search_heuristics(graph: SearchGraph, tables: MoveTables, names: Sequence[st
     return out
 
 
-def tolerances(costs: Sequence[np.ndarray], succ: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
-    """Absolute comparison tolerance of each objective: 1e-9 x max(1, max move cost x (rows + cols))."""
-    ok = succ >= 0
+@njit(cache=True)
+def _cost_range(succ, c):  # noqa: ANN001, ANN202
+    """Smallest cost and largest absolute cost over the moves of ``succ`` (``inf``, 0 without moves)."""
+    lo = np.inf
+    hi = 0.0
+    for s in range(succ.shape[0]):
+        for k in range(succ.shape[1]):
+            if succ[s, k] >= 0:
+                v = c[s, k]
+                lo = min(lo, v)
+                hi = max(hi, abs(v))
+    return lo, hi
+
+
+def tolerances(costs: Sequence[np.ndarray], succ: np.ndarray, shape: tuple[int, int],
+               check: bool = False) -> np.ndarray:
+    """Absolute comparison tolerance of each objective: 1e-9 x max(1, max move cost x (rows + cols)).
+
+    With ``check``, raise ``InputError`` when a move has a negative cost (the searches need none).
+    """
+    succ = np.ascontiguousarray(succ, dtype=np.int32)
     out = []
     for c in costs:
-        biggest = float(np.abs(np.asarray(c)[ok]).max()) if ok.any() else 0.0
+        lo, biggest = _cost_range(succ, np.ascontiguousarray(c, dtype=np.float64))
+        if check and lo < 0:
+            raise InputError("pareto needs non-negative move costs (switch regeneration off for energy)")
         out.append(REL_TOL * max(1.0, biggest * (shape[0] + shape[1])))
     return np.array(out)
 
@@ -214,7 +234,7 @@ def _warm() -> None:
 
     succ = np.ascontiguousarray(neighbour_table(np.ones((2, 2), dtype=bool)), dtype=np.int32).copy()
     c = np.ones((4, 8))
-    h = backward_heuristics(succ, [c], 3)[0]
+    h = backward_heuristics(succ, [c], 3)[0] + tolerances([c], succ, (2, 2))[0]
     status, sols, st, par, _, _, _ = boa_kernel(succ, c, c, h, h, 0, 3, 1e-9, 0.0, 100)
     _unwind(sols, st, par)
     ltmoa_kernel(succ, np.ones((3, 4, 8)), np.zeros((3, 4)), 0, 3, np.full(3, 1e-9), 0.0, 100)
@@ -246,10 +266,7 @@ def _prepared(problem: SearchProblem, names: tuple[str, ...], heading: bool | No
     t0 = time.perf_counter()
     graph = search_graph(tables, names, problem.start_index, problem.goal_index, heading)
     t_graph = time.perf_counter() - t0
-    ok = graph.succ >= 0
-    if any((c[ok] < 0).any() for c in graph.costs):
-        raise InputError("pareto needs non-negative move costs (switch regeneration off for energy)")
-    tol = tolerances(graph.costs, graph.succ, problem.scenario.costmap.shape)
+    tol = tolerances(graph.costs, graph.succ, problem.scenario.costmap.shape, check=True)
     t1 = time.perf_counter()
     heur = search_heuristics(graph, tables, names, heuristic == "lattice")
     t_heur = time.perf_counter() - t1
