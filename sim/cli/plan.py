@@ -46,6 +46,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--epsilon", type=float, default=None, metavar="E",
                         help="pareto: epsilon-approximate front (each objective but the first within "
                         "a factor 1+E); default exact")
+    parser.add_argument("--max-labels", type=int, default=None, metavar="N",
+                        help="pareto: stop with an error after N labels (default: as many as fit in "
+                        "--memory-fraction of the available memory)")
+    parser.add_argument("--memory-fraction", type=float, default=None, metavar="F",
+                        help="pareto: share of the available memory the search may take, 0 < F <= 1 (default 0.5)")
     parser.add_argument("--plot", type=Path, default=None, metavar="FILE.png",
                         help="draw the front in objective space and the paths on the map")
     parser.add_argument("--cost", choices=COSTS, default=None,
@@ -144,13 +149,16 @@ def print_judgements(results: list[PlanResult], judgements: dict[str, Judgement]
 def pareto_options(args: argparse.Namespace, algorithms: list[str], problem: SearchProblem) -> dict[str, Any]:
     """Options of the ``pareto`` search from the command line (``InputError`` when misplaced)."""
     if "pareto" not in algorithms:
-        if args.epsilon is not None:
-            raise InputError("--epsilon applies to the pareto algorithm (add --algorithm pareto)")
+        for opt, value in (("--epsilon", args.epsilon), ("--max-labels", args.max_labels),
+                           ("--memory-fraction", args.memory_fraction)):
+            if value is not None:
+                raise InputError(f"{opt} applies to the pareto algorithm (add --algorithm pareto)")
         if args.objectives is not None and args.plot is None:
             raise InputError("--objectives applies to the pareto algorithm and --plot (add --algorithm pareto)")
         return {}
     names = check_objectives(args.objectives or ",".join(DEFAULT_OBJECTIVES), problem.tables)
-    return {"objectives": names, "epsilon": args.epsilon}
+    return {"objectives": names, "epsilon": args.epsilon, "max_labels": args.max_labels,
+            "memory_fraction": args.memory_fraction}
 
 
 def write_plot(path: Path, problem: SearchProblem, results: list[PlanResult], objectives: str | None) -> None:
