@@ -4,7 +4,7 @@ Both searches run on the cell graph of each map (the successor table of :class:`
 with the move costs rounded to millimetres (integers, as the C code needs), so both return the same
 front; the script checks that the numbers of front paths agree. Times: the C program's own runtime
 (two backward Dijkstras and BOA*, file reading excluded) against ``pareto``'s heuristics and search on
-the same rounded costs (:func:`planner.mosearch.front_on_graph`, JIT compilation excluded; every run
+the same rounded costs (:func:`planner.bare_front.front_on_graph`, JIT compilation excluded; every run
 starts without the per-problem cache), best of ``--repeat`` each. Also printed: the plain ``search``
 time on the map's own float costs, and peak memory (the child's max RSS for C; the kernel's
 arrays for ``pareto``).
@@ -38,7 +38,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_pareto import bench_map  # noqa: E402
 
-from planner.mosearch import front_on_graph, search  # noqa: E402
+from planner.bare_front import front_on_graph  # noqa: E402
+from planner.mosearch import search  # noqa: E402
 from planner.plan import prepare  # noqa: E402
 from planner.scenarios import Scenario, load_scenario  # noqa: E402
 

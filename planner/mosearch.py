@@ -10,7 +10,7 @@ chosen by name (:data:`planner.objectives.OBJECTIVE_NAMES`).
   path's energy objective is its ``energy_j``. The kernels are the same: they run on any
   successor table with per-move cost tables.
 * **Heuristics**: the exact per-objective cost-to-goal of every state from one backward Dijkstra
-  per objective (``scipy.sparse.csgraph``); on the lattice, objectives without a turn term take
+  per objective (compiled, :mod:`planner.backward_kernel`); on the lattice, objectives without a turn term take
   the cell-level one (exact there too) and ``energy`` a Dijkstra over the lattice. They are
   consistent lower bounds, and states that cannot reach the goal are never generated.
 * **Two objectives: BOA*** (Hernandez et al., ICAPS 2020). An open list ordered lexicographically
@@ -36,12 +36,18 @@ chosen by name (:data:`planner.objectives.OBJECTIVE_NAMES`).
   returned path with cost ``<= c`` in the first objective and ``<= (1 + E) c`` in the others.
   Per-cell dominance stays exact, which keeps the guarantee from compounding along a path.
 * **Memory bound**: more than ``max_labels`` labels raises :class:`planner.errors.FrontTooLarge`.
-  By default the bound lets the label arrays take a quarter of the available memory
-  (:func:`label_bytes` per label: 56 bytes for BOA*, 80 + 16 d for LTMOA* with d objectives).
+  By default the bound lets the search state take :data:`MEMORY_FRACTION` (a half) of the
+  available memory (``--memory-fraction``), at :func:`label_bytes` per generated label: for BOA*
+  the labels' 8 bytes (cell, parent) plus the open list's 40-byte rows, which grow with the open
+  labels only, measured on the 1000x1000 map (:data:`BOA_LABEL_BYTES`); 80 + 16 d for LTMOA*.
+* **Set-up**: the search graph, tolerances and heuristics are cached per problem and setting
+  (problems are immutable), and the heuristics are compiled Dijkstras (:mod:`planner.backward_kernel`),
+  so small searches are not dominated by set-up.
 
 Paths come one per distinct Pareto-optimal cost vector, sorted by the first objective (then the
 others). ``time_s`` covers building the search graph (the heading lattice's tables), the
-heuristics and the search, not the JIT compilation (kernels are
+heuristics and the search (only the search when they come from the per-problem cache,
+``extra["cached"]``), not the JIT compilation (kernels are
 compiled with ``cache=True`` and warmed on a tiny grid before the clock starts).
 """
 
@@ -58,7 +64,7 @@ from numba import njit
 from planner.backward_kernel import backward_dijkstra, reverse_table
 from planner.boa_kernel import boa_kernel
 from planner.errors import FrontTooLarge, InputError
-from planner.label_heap import BOA_ROW, STATUS_OK, STATUS_TOO_MANY
+from planner.label_heap import STATUS_OK, STATUS_TOO_MANY
 from planner.lattice import SearchGraph, search_graph
 from planner.ltmoa_kernel import ltmoa_kernel
 from planner.objectives import OBJECTIVE_NAMES, MoveTables, path_objectives
@@ -284,51 +290,6 @@ def run_kernel(succ: np.ndarray, costs: Sequence[np.ndarray], heur: np.ndarray, 
         return boa_kernel(succ, costs[0], costs[1], heur[0], heur[1], start, goal, tol[1], eps, int(max_labels))
     out = ltmoa_kernel(succ, np.stack(costs), np.ascontiguousarray(heur), start, goal, tol, eps, int(max_labels))
     return (*out, -1)
-
-
-def front_on_graph(succ: np.ndarray, costs: Sequence[np.ndarray], start: int, goal: int,
-                   epsilon: float = 0.0, max_labels: int | None = None,
-                   shape: tuple[int, int] | None = None) -> dict[str, Any]:
-    """The search of :func:`search` on a bare graph (``succ`` and per-move cost tables, no scenario):
-    heuristics, then BOA* (two objectives) or LTMOA*; for benchmarks against other implementations.
-
-    Returns a dict: ``vectors`` (cost vector of each solution label, in the order found),
-    ``expanded``, ``generated``, ``open_peak`` and ``kernel_bytes`` (the bytes of the label and
-    open-list arrays at their peak, :func:`kernel_bytes`). ``shape`` is the grid's, for the
-    tolerances (default: a square grid of ``len(succ)`` cells).
-    """
-    _warm()
-    succ = np.ascontiguousarray(succ, dtype=np.int32)
-    costs = [np.ascontiguousarray(c, dtype=np.float64) for c in costs]
-    boa = len(costs) == 2
-    if max_labels is None:
-        max_labels = default_max_labels(len(costs), boa)
-    side = int(np.ceil(np.sqrt(succ.shape[0])))
-    tol = tolerances(costs, succ, shape or (side, side))
-    heur = backward_heuristics(succ, costs, goal)
-    status, sols, st, par, expanded, generated, peak = run_kernel(succ, costs, heur, start, goal, tol,
-                                                                 float(epsilon), max_labels, boa)
-    if status == STATUS_TOO_MANY:
-        raise FrontTooLarge(f"the Pareto search passed its bound of {int(max_labels):,} labels")
-    vectors = np.zeros((len(sols), len(costs)))
-    if len(sols):
-        flat, offsets = _unwind(sols, st, par)
-        a, b = flat[:-1], flat[1:]
-        moves = np.argmax(succ[a] == b[:, None], axis=1)
-        path = np.searchsorted(offsets, np.arange(len(a)), side="right") - 1  # path of each pair
-        inside = np.arange(len(a)) < offsets[path + 1] - 1  # pairs that are a move of one path
-        for j, c in enumerate(costs):
-            vectors[:, j] = np.bincount(path[inside], c[a[inside], moves[inside]], minlength=len(sols))
-    return {"vectors": vectors, "expanded": int(expanded), "generated": int(generated), "open_peak": int(peak),
-            "kernel_bytes": kernel_bytes(int(generated), int(peak), len(costs))}
-
-
-def kernel_bytes(generated: int, open_peak: int, d: int) -> int:
-    """Peak bytes of BOA*'s label and open-list arrays after ``generated`` labels with at most
-    ``open_peak`` open: both grow by doubling and a growth step holds the old and new arrays."""
-    cap = 1 << max(10, int(generated - 1).bit_length())
-    rows = 1 << max(10, int(open_peak).bit_length())
-    return 8 * cap + 8 * BOA_ROW * rows
 
 
 def search(

@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 from scipy.sparse.csgraph import dijkstra
 
 import planner.mosearch as mosearch
+from planner.bare_front import front_on_graph
 from planner.errors import FrontTooLarge, InputError
 from planner.plan import plan, prepare
 from sim.cli import main
@@ -62,7 +63,7 @@ def test_front_on_graph_integer_costs_match_search() -> None:
     problem = prepare(sc)
     succ = np.array(problem.tables.succ)
     costs = [np.rint(np.array(problem.tables.objective(n), dtype=float) * 1000) for n in ("length", "climb")]
-    res = mosearch.front_on_graph(succ, costs, problem.start_index, problem.goal_index, shape=(16, 16))
+    res = front_on_graph(succ, costs, problem.start_index, problem.goal_index, shape=(16, 16))
     v = res["vectors"]
     assert len(v) >= 1 and np.all(v == np.rint(v))
     # exact integer front: sorted by the first objective, strictly decreasing in the second

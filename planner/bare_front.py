@@ -1,0 +1,59 @@
+"""The Pareto search of :mod:`planner.mosearch` on a bare graph (a successor table and per-move cost
+tables, no scenario), with the bytes its kernel arrays take: for benchmarks against other
+implementations (``benchmarks/bench_boa_c.py``) and memory measurements."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from planner import mosearch
+from planner.errors import FrontTooLarge
+from planner.label_heap import BOA_ROW
+
+
+def front_on_graph(succ: np.ndarray, costs: Sequence[np.ndarray], start: int, goal: int,
+                   epsilon: float = 0.0, max_labels: int | None = None,
+                   shape: tuple[int, int] | None = None) -> dict[str, Any]:
+    """The search of :func:`search` on a bare graph (``succ`` and per-move cost tables, no scenario):
+    heuristics, then BOA* (two objectives) or LTMOA*; for benchmarks against other implementations.
+
+    Returns a dict: ``vectors`` (cost vector of each solution label, in the order found),
+    ``expanded``, ``generated``, ``open_peak`` and ``kernel_bytes`` (the bytes of the label and
+    open-list arrays at their peak, :func:`kernel_bytes`). ``shape`` is the grid's, for the
+    tolerances (default: a square grid of ``len(succ)`` cells).
+    """
+    mosearch._warm()
+    succ = np.ascontiguousarray(succ, dtype=np.int32)
+    costs = [np.ascontiguousarray(c, dtype=np.float64) for c in costs]
+    boa = len(costs) == 2
+    if max_labels is None:
+        max_labels = mosearch.default_max_labels(len(costs), boa)
+    side = int(np.ceil(np.sqrt(succ.shape[0])))
+    tol = mosearch.tolerances(costs, succ, shape or (side, side))
+    heur = mosearch.backward_heuristics(succ, costs, goal)
+    status, sols, st, par, expanded, generated, peak = mosearch.run_kernel(succ, costs, heur, start, goal, tol,
+                                                                 float(epsilon), max_labels, boa)
+    if status == mosearch.STATUS_TOO_MANY:
+        raise FrontTooLarge(f"the Pareto search passed its bound of {int(max_labels):,} labels")
+    vectors = np.zeros((len(sols), len(costs)))
+    if len(sols):
+        flat, offsets = mosearch._unwind(sols, st, par)
+        a, b = flat[:-1], flat[1:]
+        moves = np.argmax(succ[a] == b[:, None], axis=1)
+        path = np.searchsorted(offsets, np.arange(len(a)), side="right") - 1  # path of each pair
+        inside = np.arange(len(a)) < offsets[path + 1] - 1  # pairs that are a move of one path
+        for j, c in enumerate(costs):
+            vectors[:, j] = np.bincount(path[inside], c[a[inside], moves[inside]], minlength=len(sols))
+    return {"vectors": vectors, "expanded": int(expanded), "generated": int(generated), "open_peak": int(peak),
+            "kernel_bytes": kernel_bytes(int(generated), int(peak), len(costs))}
+
+
+def kernel_bytes(generated: int, open_peak: int, d: int) -> int:
+    """Peak bytes of BOA*'s label and open-list arrays after ``generated`` labels with at most
+    ``open_peak`` open: both grow by doubling and a growth step holds the old and new arrays."""
+    cap = 1 << max(10, int(generated - 1).bit_length())
+    rows = 1 << max(10, int(open_peak).bit_length())
+    return 8 * cap + 8 * BOA_ROW * rows
