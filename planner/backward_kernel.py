@@ -43,38 +43,46 @@ def reverse_table(succ):  # noqa: ANN001, ANN201
 
 @njit(cache=True)
 def backward_dijkstra(ptr, src, move, cost, goal):  # noqa: ANN001, ANN201
-    """Cost-to-``goal`` of every state over the reversed graph (``inf`` where it cannot reach it)."""
+    """Cost-to-``goal`` of every state over the reversed graph (``inf`` where it cannot reach it).
+
+    Indexed binary heap: ``heap``/``key`` hold each queued state and its distance side by side
+    (no indirection in the comparisons), ``pos`` its place (-1 not queued, -2 settled).
+    """
     n = ptr.shape[0] - 1
     dist = np.full(n, np.inf)
-    pos = np.full(n, -1, dtype=np.int32)  # heap position, -1 not queued, -2 settled
+    pos = np.full(n, -1, dtype=np.int32)
     heap = np.empty(n, dtype=np.int32)
+    key = np.empty(n)
     dist[goal] = 0.0
     heap[0] = goal
+    key[0] = 0.0
     pos[goal] = 0
     size = 1
     while size > 0:
         u = heap[0]
+        du = key[0]
         pos[u] = -2
         size -= 1
         if size > 0:  # sift the last entry down from the root
             x = heap[size]
-            dx = dist[x]
+            kx = key[size]
             i = 0
             while True:
                 c = 2 * i + 1
                 if c >= size:
                     break
-                if c + 1 < size and dist[heap[c + 1]] < dist[heap[c]]:
+                if c + 1 < size and key[c + 1] < key[c]:
                     c += 1
-                if dist[heap[c]] < dx:
+                if key[c] < kx:
                     heap[i] = heap[c]
+                    key[i] = key[c]
                     pos[heap[i]] = i
                     i = c
                 else:
                     break
             heap[i] = x
+            key[i] = kx
             pos[x] = i
-        du = dist[u]
         for j in range(ptr[u], ptr[u + 1]):
             v = src[j]
             if pos[v] == -2:
@@ -88,12 +96,14 @@ def backward_dijkstra(ptr, src, move, cost, goal):  # noqa: ANN001, ANN201
                     size += 1
                 while i > 0:  # sift up
                     p = (i - 1) // 2
-                    if dist[heap[p]] > nd:
+                    if key[p] > nd:
                         heap[i] = heap[p]
+                        key[i] = key[p]
                         pos[heap[i]] = i
                         i = p
                     else:
                         break
                 heap[i] = v
+                key[i] = nd
                 pos[v] = i
     return dist

@@ -53,7 +53,8 @@ def front_on_graph(succ: np.ndarray, costs: Sequence[np.ndarray], start: int, go
 
 def kernel_bytes(generated: int, open_peak: int, d: int) -> int:
     """Peak bytes of BOA*'s label and open-list arrays after ``generated`` labels with at most
-    ``open_peak`` open: both grow by doubling and a growth step holds the old and new arrays."""
+    ``open_peak`` open: both grow by doubling, and the last doubling held the old array and its
+    copy (16 bytes for each of the ``cap / 2`` labels then, i.e. 8 x the final capacity)."""
     cap = 1 << max(10, int(generated - 1).bit_length())
     rows = 1 << max(10, int(open_peak).bit_length())
     return 8 * cap + 8 * BOA_ROW * rows

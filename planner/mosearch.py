@@ -76,8 +76,10 @@ from planner.problem import SearchOutput, SearchProblem
 MEMORY_FRACTION = 0.5
 #: Upper bound of the label bound, whatever the memory: label ids are ``int32``.
 MAX_LABELS_CAP = 2**31 - 1
-#: Measured peak bytes per generated BOA* label (see :func:`label_bytes`).
-BOA_LABEL_BYTES = 24
+#: Peak bytes per generated BOA* label (see :func:`label_bytes`): 16 for cell and parent while
+#: their arrays double (old and new copies), plus 2 for the open rows (40 bytes, at most ~5 % of
+#: the labels open at once: 3 % measured on the 300x300 map, 1.5 % on 1000x1000).
+BOA_LABEL_BYTES = 18
 #: Relative tolerance of cost comparisons (see the module docstring).
 REL_TOL = 1e-9
 #: Default heuristic on the heading lattice (see :func:`search`).
@@ -211,8 +213,11 @@ def check_objectives(objectives: Sequence[str] | str, tables: MoveTables) -> tup
 def label_bytes(d: int, boa: bool) -> int:
     """Bytes of search state per generated label (what :func:`default_max_labels` divides by).
 
-    BOA*: 8 (cell and parent, ``int32``) plus one 40-byte open-list row for the share of labels
-    open at the peak, with the doubling slack of both arrays (:data:`BOA_LABEL_BYTES`, measured).
+    BOA*: :data:`BOA_LABEL_BYTES`. A label is 8 bytes (cell and parent, ``int32``), 16 at the
+    moment its arrays double (the old array and the copy; the untouched rest of the new one costs
+    no memory), and the open list's 40-byte rows grow with the open labels only, a few percent of
+    all. Measured on the 1000x1000 map (38.8 M labels, 0.57 M open at the peak): 578 MB for the
+    kernel arrays, 14.9 bytes per label; the bound takes the worst case, 18.
     LTMOA*: cell, parent, a ``d + 1`` float open-list row and a front entry per label, with room
     for the staircases' slack.
     """
