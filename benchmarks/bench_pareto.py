@@ -7,8 +7,8 @@ tables, the same tolerance; energy without turns);
 the fronts must be identical (same number of paths, cost vectors equal within the tolerance) and
 the ratio peer time / ``pareto`` time is printed. Both times include the backward Dijkstra
 heuristics; ``pareto``'s excludes JIT compilation (warmed first) and is the best of ``--repeat``
-runs, the peer runs once. Also printed: time per front path over one ``astar`` search on the same
-map, and the 3-objective search on ``mars``.
+runs (each without the per-problem cache), the peer runs once. Also printed: time per front
+path over one ``astar`` search on the same map, and the 3-objective search on ``mars``.
 
 Heading lattice: (length, energy) with the turns in the objective (``heading=True``, the default
 for energy; lattice heuristic and cell-level heuristic) against the cell-level search, time
@@ -36,7 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from boa_peer import boa_peer  # noqa: E402
 
-from planner.mosearch import search, tolerances  # noqa: E402
+from planner.mosearch import clear_cache, search, tolerances  # noqa: E402
 from planner.pareto import nondominated_mask  # noqa: E402
 from planner.plan import SearchProblem, plan, prepare  # noqa: E402
 from planner.scenarios import Scenario, from_arrays, load_scenario  # noqa: E402
@@ -59,6 +59,7 @@ def _best_time(problem: SearchProblem, names: tuple[str, ...], repeat: int,
     out = None
     best = np.inf
     for _ in range(repeat):
+        clear_cache(problem)  # every run builds its graph and heuristics, as the peer does
         out = search(problem, names, epsilon=epsilon, **options)
         best = min(best, out.time_s)
     return out, best
