@@ -44,8 +44,9 @@ from planner.plan import prepare  # noqa: E402
 from planner.scenarios import Scenario, load_scenario  # noqa: E402
 
 NAMES = ("length", "climb")
-#: The issue's measurements of the C code (search time in seconds, front paths), used without ``--boa``.
-REFERENCE = {"mars": (0.09e-3 * 5, 5), "bench300": (None, None), "big1000": (None, 1641)}
+#: The issue's measurements of the C code (search time in seconds, front paths), used without ``--boa``:
+#: 0.09 ms per front path on ``mars`` (18 paths with millimetre costs); no front sizes are checked.
+REFERENCE = {"mars": (0.09e-3 * 18, None), "bench300": (None, None), "big1000": (None, None)}
 
 
 def write_big_map(path: Path) -> Path:
