@@ -10,7 +10,7 @@ chosen by name (:data:`planner.objectives.OBJECTIVE_NAMES`).
   path's energy objective is its ``energy_j``. The kernels are the same: they run on any
   successor table with per-move cost tables.
 * **Heuristics**: the exact per-objective cost-to-goal of every state from one backward Dijkstra
-  per objective (``scipy.sparse.csgraph``); on the lattice, objectives without a turn term take
+  per objective (compiled, :mod:`planner.backward_kernel`); on the lattice, objectives without a turn term take
   the cell-level one (exact there too) and ``energy`` a Dijkstra over the lattice. They are
   consistent lower bounds, and states that cannot reach the goal are never generated.
 * **Two objectives: BOA*** (Hernandez et al., ICAPS 2020). An open list ordered lexicographically
@@ -36,40 +36,50 @@ chosen by name (:data:`planner.objectives.OBJECTIVE_NAMES`).
   returned path with cost ``<= c`` in the first objective and ``<= (1 + E) c`` in the others.
   Per-cell dominance stays exact, which keeps the guarantee from compounding along a path.
 * **Memory bound**: more than ``max_labels`` labels raises :class:`planner.errors.FrontTooLarge`.
-  By default the bound lets the label arrays take a quarter of the available memory
-  (:func:`label_bytes` per label: 56 bytes for BOA*, 80 + 16 d for LTMOA* with d objectives).
+  By default the bound lets the search state take :data:`MEMORY_FRACTION` (a half) of the
+  available memory (``--memory-fraction``), at :func:`label_bytes` per generated label: for BOA*
+  the labels' 8 bytes (cell, parent) plus the open list's 40-byte rows, which grow with the open
+  labels only, measured on the 1000x1000 map (:data:`BOA_LABEL_BYTES`); 80 + 16 d for LTMOA*.
+* **Set-up**: the search graph, tolerances and heuristics are cached per problem and setting
+  (problems are immutable), and the heuristics are compiled Dijkstras (:mod:`planner.backward_kernel`),
+  so small searches are not dominated by set-up.
 
 Paths come one per distinct Pareto-optimal cost vector, sorted by the first objective (then the
 others). ``time_s`` covers building the search graph (the heading lattice's tables), the
-heuristics and the search, not the JIT compilation (kernels are
+heuristics and the search (only the search when they come from the per-problem cache,
+``extra["cached"]``), not the JIT compilation (kernels are
 compiled with ``cache=True`` and warmed on a tiny grid before the clock starts).
 """
 
 from __future__ import annotations
 
 import time
+import weakref
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-import scipy.sparse as sp
 from numba import njit
-from scipy.sparse.csgraph import dijkstra
 
+from planner.backward_kernel import backward_dijkstra, reverse_table
 from planner.boa_kernel import boa_kernel
 from planner.errors import FrontTooLarge, InputError
-from planner.label_heap import LABEL_ROW, STATUS_OK, STATUS_TOO_MANY
+from planner.label_heap import STATUS_OK, STATUS_TOO_MANY
 from planner.lattice import SearchGraph, search_graph
 from planner.ltmoa_kernel import ltmoa_kernel
 from planner.objectives import OBJECTIVE_NAMES, MoveTables, path_objectives
 from planner.pareto import hypervolume, nondominated_mask, reference_point
 from planner.problem import SearchOutput, SearchProblem
 
-#: Share of the available memory the label arrays may take by default (growth by doubling can
-#: briefly need 1.5 times that).
-MEMORY_SHARE = 0.25
-#: Upper bound of the default label bound, whatever the memory.
-MAX_LABELS_CAP = 200_000_000
+#: Share of the available memory (``MemAvailable``) the search state may take by default
+#: (``--memory-fraction``); see :func:`label_bytes`.
+MEMORY_FRACTION = 0.5
+#: Upper bound of the label bound, whatever the memory: label ids are ``int32``.
+MAX_LABELS_CAP = 2**31 - 1
+#: Peak bytes per generated BOA* label (see :func:`label_bytes`): 16 for cell and parent while
+#: their arrays double (old and new copies), plus 2 for the open rows (40 bytes, at most ~5 % of
+#: the labels open at once: 3 % measured on the 300x300 map, 1.5 % on 1000x1000).
+BOA_LABEL_BYTES = 18
 #: Relative tolerance of cost comparisons (see the module docstring).
 REL_TOL = 1e-9
 #: Default heuristic on the heading lattice (see :func:`search`).
@@ -113,21 +123,19 @@ def _unwind(sols, st, par):  # noqa: ANN001, ANN202
 def backward_heuristics(succ: np.ndarray, costs: Sequence[np.ndarray], goal: int) -> np.ndarray:
     """Exact cost-to-goal of every cell for each objective (``inf`` where the goal is unreachable).
 
-    One backward Dijkstra per objective over the graph of ``succ`` (zero-cost moves are edges:
-    ``scipy.sparse.csgraph`` keeps explicit zeros of a sparse matrix).
+    One compiled backward Dijkstra per objective over the reversed graph of ``succ`` (built once,
+    :mod:`planner.backward_kernel`; zero-cost moves are edges).
 
     Returns
     -------
     numpy.ndarray
         ``(len(costs), n)`` float array.
     """
-    n = succ.shape[0]
-    src, k = np.nonzero(succ >= 0)
-    tgt = succ[src, k]
-    out = np.empty((len(costs), n))
+    succ = np.ascontiguousarray(succ, dtype=np.int32)
+    ptr, src, move = reverse_table(succ)
+    out = np.empty((len(costs), succ.shape[0]))
     for j, c in enumerate(costs):
-        graph = sp.csr_matrix((np.asarray(c, dtype=float)[src, k], (tgt, src)), shape=(n, n))
-        out[j] = dijkstra(graph, directed=True, indices=goal)
+        out[j] = backward_dijkstra(ptr, src, move, np.ascontiguousarray(c, dtype=np.float64), int(goal))
     return out
 
 
@@ -154,12 +162,32 @@ def search_heuristics(graph: SearchGraph, tables: MoveTables, names: Sequence[st
     return out
 
 
-def tolerances(costs: Sequence[np.ndarray], succ: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
-    """Absolute comparison tolerance of each objective: 1e-9 x max(1, max move cost x (rows + cols))."""
-    ok = succ >= 0
+@njit(cache=True)
+def _cost_range(succ, c):  # noqa: ANN001, ANN202
+    """Smallest cost and largest absolute cost over the moves of ``succ`` (``inf``, 0 without moves)."""
+    lo = np.inf
+    hi = 0.0
+    for s in range(succ.shape[0]):
+        for k in range(succ.shape[1]):
+            if succ[s, k] >= 0:
+                v = c[s, k]
+                lo = min(lo, v)
+                hi = max(hi, abs(v))
+    return lo, hi
+
+
+def tolerances(costs: Sequence[np.ndarray], succ: np.ndarray, shape: tuple[int, int],
+               check: bool = False) -> np.ndarray:
+    """Absolute comparison tolerance of each objective: 1e-9 x max(1, max move cost x (rows + cols)).
+
+    With ``check``, raise ``InputError`` when a move has a negative cost (the searches need none).
+    """
+    succ = np.ascontiguousarray(succ, dtype=np.int32)
     out = []
     for c in costs:
-        biggest = float(np.abs(np.asarray(c)[ok]).max()) if ok.any() else 0.0
+        lo, biggest = _cost_range(succ, np.ascontiguousarray(c, dtype=np.float64))
+        if check and lo < 0:
+            raise InputError("pareto needs non-negative move costs (switch regeneration off for energy)")
         out.append(REL_TOL * max(1.0, biggest * (shape[0] + shape[1])))
     return np.array(out)
 
@@ -183,16 +211,26 @@ def check_objectives(objectives: Sequence[str] | str, tables: MoveTables) -> tup
 
 
 def label_bytes(d: int, boa: bool) -> int:
-    """Bytes of search state per label: cell, parent, open-list row (and LTMOA*'s front entry, with
-    room for the staircases' slack)."""
-    return 8 + 8 * LABEL_ROW if boa else 8 + 8 * d + 8 * (d + 1) + 64
+    """Bytes of search state per generated label (what :func:`default_max_labels` divides by).
+
+    BOA*: :data:`BOA_LABEL_BYTES`. A label is 8 bytes (cell and parent, ``int32``), 16 at the
+    moment its arrays double (the old array and the copy; the untouched rest of the new one costs
+    no memory), and the open list's 40-byte rows grow with the open labels only, a few percent of
+    all. Measured on the 1000x1000 map (38.8 M labels, 0.57 M open at the peak): 578 MB for the
+    kernel arrays, 14.9 bytes per label; the bound takes the worst case, 18.
+    LTMOA*: cell, parent, a ``d + 1`` float open-list row and a front entry per label, with room
+    for the staircases' slack.
+    """
+    return BOA_LABEL_BYTES if boa else 8 + 8 * d + 8 * (d + 1) + 64
 
 
-def default_max_labels(d: int, boa: bool) -> int:
-    """Label bound that keeps the label arrays within :data:`MEMORY_SHARE` of the available memory."""
+def default_max_labels(d: int, boa: bool, memory_fraction: float | None = None) -> int:
+    """Label bound that keeps the search state within ``memory_fraction`` (default
+    :data:`MEMORY_FRACTION`) of the available memory."""
     from planner.costmap import available_memory_bytes
 
-    return int(min(MAX_LABELS_CAP, MEMORY_SHARE * available_memory_bytes() // label_bytes(d, boa)))
+    share = MEMORY_FRACTION if memory_fraction is None else float(memory_fraction)
+    return max(1, int(min(MAX_LABELS_CAP, share * available_memory_bytes() // label_bytes(d, boa))))
 
 
 _WARM = False
@@ -207,11 +245,56 @@ def _warm() -> None:
 
     succ = np.ascontiguousarray(neighbour_table(np.ones((2, 2), dtype=bool)), dtype=np.int32).copy()
     c = np.ones((4, 8))
-    h = np.zeros(4)
-    status, sols, st, par, _, _ = boa_kernel(succ, c, c, h, h, 0, 3, 1e-9, 0.0, 100)
+    h = backward_heuristics(succ, [c], 3)[0] + tolerances([c], succ, (2, 2))[0]
+    status, sols, st, par, _, _, _ = boa_kernel(succ, c, c, h, h, 0, 3, 1e-9, 0.0, 100)
     _unwind(sols, st, par)
     ltmoa_kernel(succ, np.ones((3, 4, 8)), np.zeros((3, 4)), 0, 3, np.full(3, 1e-9), 0.0, 100)
     _WARM = True
+
+
+#: Per-problem cache of search graphs, tolerances and heuristics (problems are immutable: their
+#: tables are read-only, and a changed map is a new problem). Keyed weakly by the problem.
+_CACHE: weakref.WeakKeyDictionary[SearchProblem, dict[tuple, tuple]] = weakref.WeakKeyDictionary()
+
+
+def clear_cache(problem: SearchProblem | None = None) -> None:
+    """Forget the cached graphs and heuristics of ``problem`` (of every problem with ``None``)."""
+    if problem is None:
+        _CACHE.clear()
+    else:
+        _CACHE.pop(problem, None)
+
+
+def _prepared(problem: SearchProblem, names: tuple[str, ...], heading: bool | None,
+              heuristic: str) -> tuple[SearchGraph, np.ndarray, np.ndarray, float, float, bool]:
+    """(graph, tolerances, heuristics, graph time, heuristic time, cached) for one search setting."""
+    key = (names, heading, heuristic, problem.start_index, problem.goal_index)
+    per = _CACHE.setdefault(problem, {})
+    if key in per:
+        graph, tol, heur = per[key]
+        return graph, tol, heur, 0.0, 0.0, True
+    tables = problem.tables
+    t0 = time.perf_counter()
+    graph = search_graph(tables, names, problem.start_index, problem.goal_index, heading)
+    t_graph = time.perf_counter() - t0
+    tol = tolerances(graph.costs, graph.succ, problem.scenario.costmap.shape, check=True)
+    t1 = time.perf_counter()
+    heur = search_heuristics(graph, tables, names, heuristic == "lattice")
+    t_heur = time.perf_counter() - t1
+    per[key] = (graph, tol, heur)
+    return graph, tol, heur, t_graph, t_heur, False
+
+
+def run_kernel(succ: np.ndarray, costs: Sequence[np.ndarray], heur: np.ndarray, start: int, goal: int,
+               tol: np.ndarray, eps: float, max_labels: int, boa: bool) -> tuple:
+    """One BOA* or LTMOA* run: (status, solution labels, label cells, parents, expanded, generated,
+    peak open rows)."""
+    if not np.isfinite(heur[0, start]):
+        return STATUS_OK, np.zeros(0, np.int32), None, None, 0, 0, 0
+    if boa:
+        return boa_kernel(succ, costs[0], costs[1], heur[0], heur[1], start, goal, tol[1], eps, int(max_labels))
+    out = ltmoa_kernel(succ, np.stack(costs), np.ascontiguousarray(heur), start, goal, tol, eps, int(max_labels))
+    return (*out, -1)
 
 
 def search(
@@ -222,6 +305,7 @@ def search(
     method: str = "auto",
     heading: bool | None = None,
     heuristic: str = HEURISTIC,
+    memory_fraction: float | None = None,
 ) -> SearchOutput:
     """The Pareto set of start-goal paths of ``problem`` for additive ``objectives``.
 
@@ -234,8 +318,11 @@ def search(
     epsilon
         ``None`` or 0 for the exact front; ``E > 0`` for an epsilon-approximate one.
     max_labels
-        Memory bound (default :func:`default_max_labels`); exceeding it raises
+        Memory bound in labels (default :func:`default_max_labels`); exceeding it raises
         :class:`planner.errors.FrontTooLarge`.
+    memory_fraction
+        Without ``max_labels``: the share of the available memory the search state may take
+        (default :data:`MEMORY_FRACTION`).
     method
         ``auto`` (BOA* for two objectives, LTMOA* otherwise), ``boa`` or ``ltmoa``.
     heading
@@ -270,39 +357,24 @@ def search(
     if heuristic not in ("lattice", "cell"):
         raise InputError(f"unknown pareto heuristic {heuristic!r} (lattice, cell)")
     use_boa = method == "boa" or (method == "auto" and len(names) == 2)
+    if memory_fraction is not None and not (0 < float(memory_fraction) <= 1):
+        raise InputError(f"memory_fraction must be in (0, 1], got {memory_fraction!r}")
     if max_labels is None:
-        max_labels = default_max_labels(len(names), use_boa)
-    if int(max_labels) < 1:
-        raise InputError(f"max_labels must be positive, got {max_labels}")
+        max_labels = default_max_labels(len(names), use_boa, memory_fraction)
+    if not (1 <= int(max_labels) <= MAX_LABELS_CAP):
+        raise InputError(f"max_labels must be from 1 to {MAX_LABELS_CAP:,}, got {max_labels}")
     _warm()
 
-    start, goal = problem.start_index, problem.goal_index
     t0 = time.perf_counter()
-    graph = search_graph(tables, names, start, goal, heading)
-    t_graph = time.perf_counter() - t0
-    succ, costs = graph.succ, list(graph.costs)
-    if any((c[succ >= 0] < 0).any() for c in costs):
-        raise InputError("pareto needs non-negative move costs (switch regeneration off for energy)")
-    shape = problem.scenario.costmap.shape
-    tol = tolerances(costs, succ, shape)
-
-    t1 = time.perf_counter()
-    heur = search_heuristics(graph, tables, names, heuristic == "lattice")
-    t_heur = time.perf_counter() - t1
-    if not np.isfinite(heur[0, graph.start]):
-        status, sols, st, par, expanded, generated = STATUS_OK, np.zeros(0, np.int32), None, None, 0, 0
-    elif use_boa:
-        status, sols, st, par, expanded, generated = boa_kernel(
-            succ, costs[0], costs[1], heur[0], heur[1], graph.start, graph.goal, tol[1], eps, int(max_labels)
-        )
-    else:
-        status, sols, st, par, expanded, generated = ltmoa_kernel(
-            succ, np.stack(costs), np.ascontiguousarray(heur), graph.start, graph.goal, tol, eps, int(max_labels)
-        )
+    graph, tol, heur, t_graph, t_heur, cached = _prepared(problem, names, heading, heuristic)
+    succ = graph.succ
+    status, sols, st, par, expanded, generated, peak = run_kernel(
+        succ, graph.costs, heur, graph.start, graph.goal, tol, eps, int(max_labels), use_boa)
     if status == STATUS_TOO_MANY:
         raise FrontTooLarge(
             f"the Pareto search passed its bound of {int(max_labels):,} labels ({len(sols)} front paths so far); "
-            "try --epsilon 0.01 for an approximate front, or fewer objectives"
+            "raise it with --max-labels or --memory-fraction, try --epsilon 0.01 for an approximate front, "
+            "or fewer objectives"
         )
     if len(sols):
         flat, offsets = _unwind(sols, st, par)
@@ -331,6 +403,8 @@ def search(
         "tolerance": [float(x) for x in tol],
         "heuristic_time_s": t_heur,
         "graph_time_s": t_graph,
+        "cached": cached,
+        "max_labels": int(max_labels),
         "front_objectives": [[float(x) for x in v] for v in front],
     }
     if len(front):
