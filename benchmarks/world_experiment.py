@@ -101,8 +101,12 @@ def main() -> int:
     ap.add_argument("--seeds", type=int, default=10)
     ap.add_argument("--k-study", action="store_true")
     ap.add_argument("--out", type=Path, default=Path("logs/world-experiment.json"))
+    ap.add_argument("--table", type=Path, default=None, help="print the table of an earlier --out file and exit")
     args = ap.parse_args()
     t0 = time.perf_counter()
+    if args.table is not None:
+        print(table(json.loads(args.table.read_text())))
+        return 0
     if args.k_study:
         print(k_study(args.seeds))
     else:
@@ -110,9 +114,9 @@ def main() -> int:
         for seed in range(args.seeds):
             for replan in (True, False):
                 rows += drive(seed, replan, ALGORITHMS)
+            args.out.parent.mkdir(parents=True, exist_ok=True)
+            args.out.write_text(json.dumps(rows, indent=1, default=float))  # kept if the run is cut short
             print(f"world seed {seed} done ({time.perf_counter() - t0:.0f} s)", flush=True)
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps(rows, indent=1, default=float))
         print(table(rows))
     print(f"({time.perf_counter() - t0:.0f} s)")
     return 0
