@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from planner.costmap import check_grid_size
-from planner.errors import InputError
+from planner.errors import InputError, require_file
 
 log = logging.getLogger(__name__)
 
@@ -137,12 +137,8 @@ def load_dem(
         from rasterio.windows import Window
     except ImportError:
         raise InputError("reading DEMs needs rasterio: pip install 'rover-pareto[dem]'") from None
-    path = Path(path)
+    path = require_file(path, "DEM file")
     where = f"DEM file {path}"
-    if path.is_dir():
-        raise InputError(f"{where} is a folder, not a file")
-    if not path.is_file():
-        raise InputError(f"{where} does not exist")
     try:
         with warnings.catch_warnings():
             # an identity transform is refused below with a message; rasterio's warning would repeat it

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from planner.costmap import check_layer_shapes
-from planner.errors import InputError
+from planner.errors import InputError, require_file
 
 log = logging.getLogger(__name__)
 
@@ -92,12 +92,8 @@ def load_npz(path: Path) -> dict[str, object]:
     InputError
         One line naming the file and the problem.
     """
-    path = Path(path)
+    path = require_file(path, "map file")
     where = f"map file {path}"
-    if path.is_dir():
-        raise InputError(f"map file {path} is a folder, not a file")
-    if not path.is_file():
-        raise InputError(f"map file {path} does not exist")
     try:
         with zipfile.ZipFile(path) as zf:
             names = {n.removesuffix(".npy"): n for n in zf.namelist()}

@@ -65,7 +65,7 @@ from planner.costmap import (
     Costmap,
     check_grid_size,
 )
-from planner.errors import InputError
+from planner.errors import InputError, require_file
 from planner.grid import check_cell
 from planner.mapfile import load_npz
 from planner.rover import EARTH_GRAVITY_MPS2, MARS_GRAVITY_MPS2, RoverParams
@@ -365,10 +365,7 @@ def load_scenario(
                          rover=rover, sun=sun, seed=s)
         return sc
     if path.suffix == ".toml":
-        if path.is_dir():
-            raise InputError(f"scenario file {path} is a folder, not a file")
-        if not path.is_file():
-            raise InputError(f"scenario file {path} does not exist")
+        require_file(path, "scenario file")
         from planner.scenario_file import load_toml_scenario
 
         sc = load_toml_scenario(path, seed, sun, start, goal)

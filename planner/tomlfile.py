@@ -6,7 +6,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from planner.errors import InputError
+from planner.errors import InputError, require_file
 
 
 def read_toml(path: Path | str, what: str) -> dict[str, Any]:
@@ -29,13 +29,9 @@ def read_toml(path: Path | str, what: str) -> dict[str, Any]:
     InputError
         When the file is missing, a folder, unreadable, not UTF-8 or not valid TOML.
     """
-    path = Path(path)
-    if path.is_dir():
-        raise InputError(f"{what} {path} is a folder, not a file")
+    path = require_file(path, what)
     try:
         return tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{what} {path} does not exist") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"{what} {path} cannot be read: {exc}") from None
     except tomllib.TOMLDecodeError as exc:
