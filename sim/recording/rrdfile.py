@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import importlib.util
 import re
 import shutil
+import struct
 import subprocess
 import sys
 from importlib import metadata
@@ -39,7 +41,16 @@ def package_version(name: str) -> str:
 
 
 def rerun_cli_command() -> list[str]:
-    """Command that runs the rerun CLI of the installed rerun-sdk (the venv's first)."""
+    """Command that runs the rerun CLI of the installed rerun-sdk.
+
+    The ``rerun`` binary inside the ``rerun_cli`` package when it is there (one process, not the
+    Python wrapper that starts it), else the venv's ``rerun`` script, else ``python -m rerun_cli``.
+    """
+    spec = importlib.util.find_spec("rerun_cli")
+    if spec is not None and spec.origin is not None:
+        binary = Path(spec.origin).parent / ("rerun.exe" if sys.platform == "win32" else "rerun")
+        if binary.is_file():
+            return [str(binary)]
     exe = shutil.which("rerun", path=str(Path(sys.executable).parent))
     if exe is not None:
         return [exe]
@@ -80,3 +91,74 @@ def verify_rrd(path: Path | str, timeout_s: float = 120.0) -> str | None:
         return None
     tail = " | ".join(line.strip() for line in report.splitlines()[-3:] if line.strip())
     return f"rerun rrd verify failed (exit {proc.returncode}): {tail or 'no output'}"
+
+
+#: Magic bytes of a rerun stream (``RRF2`` in rerun 0.41; ``RRF0``/``RRF1`` in older files).
+RRD_MAGICS = (b"RRF0", b"RRF1", b"RRF2")
+
+#: Message kinds in an RRF2 stream: 0 ends the stream (the footer follows); 1 store info, 2 Arrow
+#: data, 3 blueprint activation.
+_END_KIND = 0
+_MESSAGE_KINDS = (1, 2, 3)
+
+
+def rrd_header_problem(path: Path | str) -> str | None:
+    """What is wrong with the start of a recording, or ``None`` when it decodes as a rerun stream.
+
+    Decodes the 12-byte stream header (magic, rerun version, encoding options) and walks the
+    message headers (kind and length, 16 bytes each) up to the end-of-stream marker, without
+    decompressing anything. A last message cut short is allowed (a file still being written); a
+    first message that is missing or cut short, an unknown message kind or a length beyond the end
+    of the file is not. Cheap (seeks only), so it suits ``rover view`` before starting a viewer;
+    :func:`verify_rrd` checks the whole file, footer included.
+
+    Returns
+    -------
+    str or None
+        e.g. ``"empty"``, ``"not a rerun recording (.rrd): ..."``, or ``None``.
+    """
+    path = Path(path)
+    try:
+        size = path.stat().st_size
+        with path.open("rb") as fh:
+            head = fh.read(12)
+            if not head:
+                return "empty"
+            bad = _stream_header_problem(head)
+            if bad is not None:
+                return f"not a rerun recording (.rrd): {bad}"
+            if head[:4] != b"RRF2":
+                return None  # an older stream format: the magic and version are all we decode
+            offset, messages = 12, 0
+            while offset + 16 <= size:
+                fh.seek(offset)
+                kind, length = struct.unpack("<QQ", fh.read(16))
+                if kind == _END_KIND and messages:
+                    return None
+                if kind not in _MESSAGE_KINDS:
+                    return f"not a rerun recording (.rrd): unknown message kind {kind} at byte {offset}"
+                end = offset + 16 + length
+                if end > size:
+                    if messages == 0:
+                        return "not a rerun recording (.rrd): its first message is cut short"
+                    return None  # the last message is still being written
+                offset, messages = end, messages + 1
+    except OSError as exc:
+        return f"unreadable: {exc.strerror or exc}"
+    if messages == 0:
+        return "not a rerun recording (.rrd): it has a header but no message"
+    return None
+
+
+def _stream_header_problem(head: bytes) -> str | None:
+    if len(head) < 12:
+        return f"{len(head)} bytes, shorter than a stream header"
+    if head[:4] not in RRD_MAGICS:
+        return f"it starts with {head[:4]!r}, not RRF2"
+    major, minor = head[4], head[5]
+    compression, serializer = head[8], head[9]
+    if major != 0 or minor == 0:
+        return f"bad rerun version {major}.{minor}.{head[6]} in its header"
+    if compression not in (0, 1) or serializer not in (1, 2) or head[10:12] != b"\0\0":
+        return "bad encoding options in its header"
+    return None
