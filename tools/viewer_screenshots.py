@@ -30,9 +30,10 @@ CHROMIUM_ARGS = [
     "--disable-background-networking", "--disable-component-update", "--disable-sync", "--no-first-run",
 ]
 
-#: Height (CSS pixels) of the time panel's ruler strip above the bottom of the page, and its left
-#: and right ends as fractions of the page width (measured on rerun 0.41's web viewer).
-TIME_PANEL = {"ruler_y_from_bottom": 0, "x0": 0.0, "x1": 1.0}
+#: Where the time slider of the collapsed time panel is (CSS pixels, measured on rerun 0.41's web
+#: viewer, the layout of :mod:`sim.recording.blueprint`): its height above the bottom of the page,
+#: its left end from the left edge and its right end from the right edge.
+TIME_SLIDER = {"y_from_bottom": 15, "x0": 294, "x1_from_right": 208}
 
 
 def start_view(rrd: Path, port: int, grpc_port: int) -> tuple[subprocess.Popen[str], str]:
@@ -58,9 +59,9 @@ def leftover_processes(pattern: str) -> list[str]:
     return [line.strip() for line in out.splitlines() if pattern in line and "viewer_screenshots" not in line]
 
 
-def drag_time_cursor(page, width: int, height: int, fraction: float, ruler_y: int) -> None:
-    """Drag the time cursor along the time ruler to ``fraction`` of the timeline (clicks do not scrub)."""
-    x0, x1 = TIME_PANEL["x0"] * width, TIME_PANEL["x1"] * width
+def drag_time_cursor(page, width: int, fraction: float, ruler_y: int) -> None:
+    """Drag the time cursor along the time slider to ``fraction`` of the timeline (clicks do not scrub)."""
+    x0, x1 = TIME_SLIDER["x0"], width - TIME_SLIDER["x1_from_right"]
     start = x0 + 2
     page.mouse.move(start, ruler_y)
     page.mouse.down()
@@ -81,7 +82,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--scrub", type=float, nargs="*", default=[],
                         help="fractions of the time ruler to drag the cursor to, one screenshot each")
     parser.add_argument("--ruler", type=int, default=None,
-                        help="y (CSS px) of the time ruler; default: found from the page")
+                        help="y (CSS px) of the time slider (default: 15 px above the bottom)")
     parser.add_argument("--port", type=int, default=9190, help="web viewer port (default 9190)")
     parser.add_argument("--grpc-port", type=int, default=9877, help="gRPC port (default 9877)")
     parser.add_argument("--chromium", default="/usr/bin/chromium")
@@ -103,9 +104,9 @@ def main(argv: list[str] | None = None) -> int:
             first = args.out / f"{args.name}.png"
             page.screenshot(path=str(first))
             shots.append(first)
-            ruler_y = args.ruler if args.ruler is not None else height - 52
+            ruler_y = args.ruler if args.ruler is not None else height - TIME_SLIDER["y_from_bottom"]
             for fraction in args.scrub:
-                drag_time_cursor(page, width, height, fraction, ruler_y)
+                drag_time_cursor(page, width, fraction, ruler_y)
                 time.sleep(3)
                 shot = args.out / f"{args.name}-t{round(100 * fraction):03d}.png"
                 page.screenshot(path=str(shot))

@@ -20,9 +20,9 @@ import subprocess
 import sys
 from pathlib import Path
 from types import FrameType
-from urllib.parse import quote
 
 from planner.errors import InputError
+from sim.recording.rrdfile import web_viewer_url
 
 HELP = "open a run's recording (.rrd) in the rerun viewer"
 
@@ -85,26 +85,12 @@ def headless_reason(environ: dict[str, str] | None = None, platform: str | None 
     return "no display (DISPLAY, WAYLAND_DISPLAY and WAYLAND_SOCKET are unset: headless machine)"
 
 
-def _url_host(bind: str) -> str:
-    """The host a browser on this machine uses to reach a server bound to ``bind``."""
-    if bind in ("", "0.0.0.0", "::", "[::]"):
-        return "127.0.0.1"
-    return f"[{bind}]" if ":" in bind and not bind.startswith("[") else bind
-
-
-def web_viewer_url(bind: str = "127.0.0.1", port: int = 9090, grpc_port: int = 9876) -> str:
-    """The address that opens the served recording in a browser (not rerun's bare welcome page).
-
-    >>> web_viewer_url()
-    'http://127.0.0.1:9090/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A9876%2Fproxy'
-    """
-    host = _url_host(bind)
-    return f"http://{host}:{port}/?url=" + quote(f"rerun+http://{host}:{grpc_port}/proxy", safe="")
-
-
 def viewer_command(path: Path, web: bool = False, bind: str = "127.0.0.1", port: int = 9090,
                    grpc_port: int = 9876) -> list[str]:
-    """The ``rerun`` command line that shows ``path`` (native window, or web viewer with ``web``)."""
+    """The ``rerun`` command line that shows ``path`` (native window, or web viewer with ``web``).
+
+    :func:`sim.recording.rrdfile.web_viewer_url` is the address that opens it in a browser.
+    """
     from sim.recording.rrdfile import rerun_cli_command
 
     cmd = [*rerun_cli_command()]

@@ -1,4 +1,11 @@
-"""The default viewer layout stored in every recording (rerun blueprint)."""
+"""The default viewer layout stored in every recording (rerun blueprint).
+
+The 3D world (and, on a map much larger than the rover, a second tab that follows the first
+episode's rover) above the summary and events; five time-series views on the right. Each plot's
+time axis starts at 0 and runs to the end of the data, so a whole episode is in view whatever the
+time cursor; legends sit in the top-left corner, where the cumulative curves leave room. The side
+panels start collapsed to give the views the width.
+"""
 
 from __future__ import annotations
 
@@ -9,9 +16,31 @@ from sim.recording.series import TIMELINE
 if TYPE_CHECKING:
     from planner.scenarios import Scenario
 
+#: ``(quantity, view title)`` of the time-series views, top to bottom.
+PLOTS = (("energy", "Energy (J): planned vs electrical"), ("power", "Wheel power (W)"),
+         ("incidence", "Panel incidence: planned vs simulated"), ("speed", "Speed (m/s)"),
+         ("cross_track", "Cross-track error (m)"))
 
-def blueprint(scenario: Scenario) -> Any:
-    """The default layout: the 3D world beside the plots, the summary and events below, the time panel."""
+#: A map this many times longer than the rover gets a view that follows the rover.
+FOLLOW_VIEW_RATIO = 60.0
+
+
+def whole_timeline() -> Any:
+    """A time axis from 0 to the end of the data (rerun's default is a window around the cursor)."""
+    import rerun.blueprint as rrb
+
+    return rrb.archetypes.TimeAxis(view_range=rrb.TimeRange(
+        start=rrb.TimeRangeBoundary.absolute(seconds=0.0), end=rrb.TimeRangeBoundary.infinite()))
+
+
+def blueprint(scenario: Scenario, algorithms: list[str] | None = None) -> Any:
+    """The default layout: the 3D world beside the plots, the summary and events below, the time panel.
+
+    Parameters
+    ----------
+    algorithms
+        The run's algorithms; with a large map, the follow view tracks ``<algorithms[0]>-0``.
+    """
     import rerun.blueprint as rrb
 
     cm = scenario.costmap
@@ -19,27 +48,49 @@ def blueprint(scenario: Scenario) -> Any:
     width, height = cols * cm.cell_size_m, rows * cm.cell_size_m
     span = max(width, height)
     top = float(cm.elevation_m.max())
-    eye = rrb.EyeControls3D(  # from beyond the start corner, looking at the map's centre
-        position=[-0.35 * width, -0.35 * height, top + 0.6 * span],
-        look_target=[0.5 * width, 0.5 * height, float(cm.elevation_m.mean())], eye_up=[0.0, 0.0, 1.0])
+    relief = top - float(cm.elevation_m.min())
+    # from beyond the start corner, high enough and far enough that the whole map is in view
+    sr, sc = scenario.start
+    gr, gc = scenario.goal
+    cx, cy = 0.5 * width, 0.5 * height
+    dx = cx - (sc + 0.5) * cm.cell_size_m
+    dy = cy - (sr + 0.5) * cm.cell_size_m
+    norm = max((dx * dx + dy * dy) ** 0.5, 1e-9)
+    back = 0.95 * span
+    eye = rrb.EyeControls3D(
+        position=[cx - back * dx / norm, cy - back * dy / norm, top + 0.75 * span + relief],
+        look_target=[cx, cy, float(cm.elevation_m.mean())], eye_up=[0.0, 0.0, 1.0])
+    world = rrb.Spatial3DView(origin="/world", name="World", eye_controls=eye,
+                              contents=["$origin/**"])
+    rover_length = max(scenario.rover.wheelbase_m + 2 * scenario.rover.wheel_radius_m, 1e-3)
+    if algorithms and span > FOLLOW_VIEW_RATIO * rover_length:
+        first = f"{algorithms[0]}-0"
+        follow = rrb.Spatial3DView(
+            origin="/world", name=f"Follow {first}",
+            eye_controls=rrb.EyeControls3D(position=[-6.0 * rover_length, -6.0 * rover_length,
+                                                     top + 6.0 * rover_length],
+                                           look_target=[cx, cy, top],
+                                           tracking_entity=f"/world/rover/{first}"))
+        world = rrb.Tabs(world, follow, active_tab=0)
 
-    plots = [
-        rrb.TimeSeriesView(origin=f"/plots/{q}", name=title)
-        for q, title in (("energy", "Energy (J)"), ("power", "Wheel power (W)"),
-                         ("incidence", "Panel incidence"), ("speed", "Speed (m/s)"),
-                         ("cross_track", "Cross-track error (m)"))
-    ]
+    legend = rrb.archetypes.PlotLegend(corner=rrb.components.Corner2D.LeftTop)
+    plots = []
+    for quantity, title in PLOTS:
+        plots.append(rrb.TimeSeriesView(origin=f"/plots/{quantity}", name=title, plot_legend=legend,
+                                        axis_x=whole_timeline()))
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(
-                rrb.Spatial3DView(origin="/world", name="World", eye_controls=eye),
-                rrb.Tabs(rrb.TextDocumentView(origin="/summary", name="Summary"),
-                         rrb.TextLogView(origin="/events", name="Events")),
-                row_shares=[3, 1],
+                world,
+                rrb.TextDocumentView(origin="/summary", name="Summary"),
+                rrb.TextLogView(origin="/events", name="Events"),
+                row_shares=[6, 3, 1.5],
             ),
             rrb.Vertical(*plots),
             column_shares=[3, 2],
         ),
-        rrb.TimePanel(timeline=TIMELINE, state="expanded"),
+        rrb.TimePanel(timeline=TIMELINE, state="collapsed"),
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
         collapse_panels=False,
     )

@@ -10,6 +10,7 @@ import subprocess
 import sys
 from importlib import metadata
 from pathlib import Path
+from urllib.parse import quote
 
 from sim.recording.runfiles import ensure_log_dir
 
@@ -55,6 +56,26 @@ def rerun_cli_command() -> list[str]:
     if exe is not None:
         return [exe]
     return [sys.executable, "-m", "rerun_cli"]
+
+
+def _url_host(bind: str) -> str:
+    """The host a browser on this machine uses to reach a server bound to ``bind``."""
+    if bind in ("", "0.0.0.0", "::", "[::]"):
+        return "127.0.0.1"
+    return f"[{bind}]" if ":" in bind and not bind.startswith("[") else bind
+
+
+def web_viewer_url(bind: str = "127.0.0.1", port: int = 9090, grpc_port: int = 9876) -> str:
+    """The address that opens a served recording in a browser (not rerun's bare welcome page).
+
+    The web viewer's page on ``port`` with ``?url=`` naming the gRPC server on ``grpc_port``
+    that holds the recording (``rerun --web-viewer FILE``, or a run's ``--serve-web``).
+
+    >>> web_viewer_url()
+    'http://127.0.0.1:9090/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A9876%2Fproxy'
+    """
+    host = _url_host(bind)
+    return f"http://{host}:{port}/?url=" + quote(f"rerun+http://{host}:{grpc_port}/proxy", safe="")
 
 
 def verify_rrd(path: Path | str, timeout_s: float = 120.0) -> str | None:

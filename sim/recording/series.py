@@ -23,16 +23,23 @@ log = logging.getLogger(__name__)
 #: The timeline of every time series (a duration, seconds since the episode start).
 TIMELINE = "sim_time"
 
-#: ``(quantity, series key in EpisodeTrace.series, sub-entity or "" , label)``.
+#: ``(quantity, series key in EpisodeTrace.series, sub-entity or "", legend name)``. The view's
+#: title gives the quantity, unit and kinds, so a legend entry is the episode (an empty name), and
+#: all planned curves share one entry, ``planned (light)``: the viewer merges entries of the same
+#: name, which keeps the legends short. Every energy is named by what it is: ``planned`` (the
+#: planner's prediction of the electrical energy) and ``electrical`` (simulated, drawn from the
+#: battery) in ``plots/energy``, ``mechanical`` (simulated wheel work, motoring only) in
+#: ``plots/mechanical_energy`` (no default view: the Energy view compares like with like).
+PLANNED_LEGEND = "planned (light)"
 _SERIES: tuple[tuple[str, str, str, str], ...] = (
-    ("power", "wheel_power_w", "", "wheel power (W)"),
-    ("energy", "energy_j", "simulated", "energy, simulated (J)"),
-    ("energy", "electrical_energy_j", "electrical", "energy, electrical (J)"),
-    ("energy", "planned_energy_j", "planned", "energy, planned (J)"),
-    ("incidence", "incidence", "simulated", "incidence, simulated"),
-    ("incidence", "planned_incidence", "planned", "incidence, planned"),
-    ("speed", "speed_mps", "", "speed (m/s)"),
-    ("cross_track", "cross_track_m", "", "cross-track error (m)"),
+    ("power", "wheel_power_w", "", ""),
+    ("energy", "electrical_energy_j", "electrical", ""),
+    ("energy", "planned_energy_j", "planned", PLANNED_LEGEND),
+    ("mechanical_energy", "energy_j", "", ""),
+    ("incidence", "incidence", "simulated", ""),
+    ("incidence", "planned_incidence", "planned", PLANNED_LEGEND),
+    ("speed", "speed_mps", "", ""),
+    ("cross_track", "cross_track_m", "", ""),
 )
 
 #: Most points kept in a driven-trajectory line (longer episodes are subsampled for the line only).
@@ -44,24 +51,44 @@ def episode_name(trace: EpisodeTrace) -> str:
     return f"{trace.algorithm}-{trace.path_index}"
 
 
+def event_text(name: str, trace: EpisodeTrace, planned_energy_j: float | None = None,
+               same_as: Sequence[str] = ()) -> str:
+    """The ``events`` line of an episode: outcome, distance, time and every energy by name."""
+    text = f"{name}: {trace.outcome}" + (f" ({trace.reason})" if trace.reason else "")
+    text += f", {trace.distance_m:.1f} m in {trace.duration_s:.1f} s; energy"
+    if planned_energy_j is not None:
+        text += f" planned {planned_energy_j:.0f} J,"
+    text += f" electrical {trace.electrical_energy_j:.0f} J, mechanical {trace.energy_j:.0f} J"
+    if same_as:
+        text += f"; same path as {', '.join(same_as)}"
+    return text
+
+
 def log_episode(rec: rr.RecordingStream, scenario: Scenario, algorithms: Sequence[str], name: str,
-                trace: EpisodeTrace) -> None:
+                trace: EpisodeTrace, *, planned_energy_j: float | None = None,
+                same_as: Sequence[str] = ()) -> None:
     """Log one simulated episode: the rover's pose, its trajectory and its time series.
 
     Parameters
     ----------
-    index
-        Position of the episode in the run (0-based); it names an episode whose
-        ``<algorithm>-<k>`` name was already used (``<algorithm>-<k>.<index>``).
+    name
+        The episode's entity name (``<algorithm>-<k>``, see :func:`episode_name`).
     trace
         The episode; every series present must have one row per step (``time_s``). A series
         of another length is skipped with a warning rather than failing the run.
+    planned_energy_j
+        The planner's predicted (electrical) energy of the path, for the ``events`` line.
+    same_as
+        Episodes logged before that drove the same planned path: said in the legend, the rover's
+        label and the ``events`` line (their curves coincide).
     """
     import rerun as rr
 
     rgb = algorithm_colour(trace.algorithm, algorithms)
     rover_path = f"world/rover/{name}"
-    _log_rover_shapes(rec, scenario, rover_path, rgb)
+    shown = " = ".join([*same_as, name])
+    stagger = list(algorithms).index(trace.algorithm) if trace.algorithm in algorithms else len(algorithms)
+    _log_rover_shapes(rec, scenario, rover_path, rgb, shown, show_label=not same_as, stagger=stagger)
 
     series = trace.series
     steps = trace.steps
@@ -97,30 +124,40 @@ def log_episode(rec: rr.RecordingStream, scenario: Scenario, algorithms: Sequenc
             [line], radii=0.02 * scenario.costmap.cell_size_m, colors=[lighter(rgb, 0.3)],
             labels=[f"{name}: {trace.outcome}"], show_labels=False), static=True)
 
-    for quantity, key, sub, label in _SERIES:
+    legend_name = f"{name} (= {', '.join(same_as)})" if same_as else name
+    for quantity, key, sub, legend in _SERIES:
         values = rows(key)
         if values is None:
             continue
         entity = f"plots/{quantity}/{name}" + (f"/{sub}" if sub else "")
         planned = sub == "planned"
-        colour = lighter(rgb, 0.55) if planned else (lighter(rgb, 0.25) if sub == "electrical" else rgb)
-        rec.log(entity, rr.SeriesLines(colors=[colour], widths=[1.5 if planned else 2.0],
-                                       names=[f"{name} {label}"]), static=True)
+        colour = lighter(rgb, 0.55) if planned else rgb
+        # a later episode on the same path is drawn thinner on top, so both colours show
+        width = (1.5 if planned else 2.5) * (0.5 if same_as else 1.0)
+        rec.log(entity, rr.SeriesLines(colors=[colour], widths=[width], names=[legend or legend_name]),
+                static=True)
         rec.send_columns(entity, indexes=index_col, columns=rr.Scalars.columns(scalars=values))
 
     end_s = float(times[-1]) if steps else 0.0
     rec.set_time(TIMELINE, duration=end_s)
     level = rr.TextLogLevel.INFO if trace.outcome == "reached" else rr.TextLogLevel.WARN
-    text = f"{name}: {trace.outcome}" + (f" ({trace.reason})" if trace.reason else "")
-    text += f", {trace.distance_m:.1f} m, {trace.energy_j:.0f} J in {trace.duration_s:.1f} s"
-    rec.log("events", rr.TextLog(text, level=level))
+    # one entity per episode: the Events view merges them in time order, whatever the order in
+    # which the episodes finished
+    rec.log(f"events/{name}", rr.TextLog(event_text(name, trace, planned_energy_j, same_as), level=level))
     rec.reset_time()
 
 
-def _log_rover_shapes(rec: rr.RecordingStream, scenario: Scenario, rover_path: str, rgb: tuple[int, int, int]) -> None:
+def _log_rover_shapes(rec: rr.RecordingStream, scenario: Scenario, rover_path: str, rgb: tuple[int, int, int],
+                      label: str, show_label: bool = True, stagger: int = 0) -> None:
+    """Body and panel in the algorithm's colour (the panel a darker shade), black wheels, and a
+    marker: an arrow pointing down at the rover, a twentieth of the map tall (longer by half for
+    each ``stagger``, so that rovers side by side keep their labels apart), carrying its label (a
+    0.5 m rover is a speck on a 100 m map)."""
     import rerun as rr
 
     p: RoverParams = scenario.rover
+    cm = scenario.costmap
+    span = max(cm.shape) * cm.cell_size_m
     r = p.wheel_radius_m
     body_half = [0.5 * p.wheelbase_m + 0.2 * r, max(0.5 * p.track_m - 0.7 * r, 0.2 * r), 0.5 * r]
     rec.log(f"{rover_path}/body", rr.Boxes3D(
@@ -133,7 +170,11 @@ def _log_rover_shapes(rec: rr.RecordingStream, scenario: Scenario, rover_path: s
     rec.log(f"{rover_path}/panel", rr.Boxes3D(
         centers=[[0.0, 0.0, 1.3 * r]], half_sizes=[[0.5 * length, 0.5 * width, 0.004]],
         rotation_axis_angles=[rr.RotationAxisAngle(axis=[0.0, 1.0, 0.0], radians=-tilt)],
-        colors=[(25, 40, 115)], fill_mode=rr.components.FillMode.Solid), static=True)
+        colors=[tuple(int(0.55 * v) for v in rgb)], fill_mode=rr.components.FillMode.Solid), static=True)
+    height = max(0.05 * span, 3.0 * r) * (1.0 + 0.5 * stagger)
+    rec.log(f"{rover_path}/marker", rr.Arrows3D(
+        origins=[[0.0, 0.0, 2.0 * r + height]], vectors=[[0.0, 0.0, -height]],
+        radii=max(0.004 * span, 0.1 * r), colors=[rgb], labels=[label], show_labels=show_label), static=True)
     hx, hy = 0.5 * p.wheelbase_m, 0.5 * p.track_m
     rec.log(f"{rover_path}/wheels", rr.Cylinders3D(
         lengths=[0.8 * r] * 4, radii=[r] * 4,

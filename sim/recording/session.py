@@ -16,7 +16,16 @@ A :class:`RunRecording` writes, in this order:
   ``electrical`` and ``planned``), ``incidence`` (``simulated`` and ``planned``), ``speed`` and
   ``cross_track``. Episodes are named ``<algorithm>-<k>`` and all start at ``sim_time`` 0, so
   the rovers of a run drive side by side in the viewer;
-* ``summary`` (:meth:`RunRecording.log_summary`): a markdown table.
+* ``summary`` (:meth:`RunRecording.log_summary`): a markdown table of every episode, each energy
+  named by what it is (planned, electrical, mechanical), which algorithms share a path and which
+  colour is which algorithm; the caller's own table goes to ``tables/run``.
+
+Episodes that drove a path identical to an earlier episode's say so (``same path as ...``) in the
+3D labels, the plot legends, the events and the summary, since their curves coincide.
+
+Live viewing (:class:`LiveViewing`, the ``--connect`` and ``--serve-web`` flags of
+:func:`add_live_arguments`): the recording is also streamed to a running viewer, or to a gRPC
+server and a web viewer in this process, while the ``.rrd`` file is written as usual.
 
 Time series are written with ``send_columns`` (one call per series, not one per step). Positions
 are in the planner's world frame (see :mod:`planner.grid`): East-North-Up metres, cell
@@ -33,21 +42,25 @@ silently; :func:`check_rerun_enabled` turns that into an :class:`~planner.errors
 
 from __future__ import annotations
 
+import argparse
 import os
 import signal
 import sys
 import threading
 import uuid
+from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
 from planner.errors import InputError
 from sim.recording.blueprint import blueprint
-from sim.recording.rrdfile import package_version
+from sim.recording.rrdfile import package_version, web_viewer_url
 from sim.recording.runfiles import ensure_log_dir
 from sim.recording.series import episode_name, log_episode
-from sim.recording.world import log_world
+from sim.recording.world import colour_name, log_world
 
 if TYPE_CHECKING:
     import rerun as rr
@@ -58,6 +71,68 @@ if TYPE_CHECKING:
 
 #: Values of the ``RERUN`` environment variable that make the SDK drop all logging.
 RERUN_OFF_VALUES = ("off", "0", "false")
+
+#: Where ``--connect`` streams to without an address (a ``rerun`` viewer started with no arguments).
+DEFAULT_CONNECT_URL = "rerun+http://127.0.0.1:9876/proxy"
+
+
+@dataclass(frozen=True)
+class LiveViewing:
+    """Where a recording goes besides its file, while the run goes.
+
+    Attributes
+    ----------
+    connect
+        gRPC address of a running viewer to stream to (``rerun+http://HOST:PORT/proxy``), or ``None``.
+    serve_web
+        Host a gRPC server (on ``bind``:``grpc_port``) and the web viewer (on ``web_port``; rerun
+        serves its page on every interface) in this process.
+    """
+
+    connect: str | None = None
+    serve_web: bool = False
+    web_port: int = 9090
+    grpc_port: int = 9876
+    bind: str = "127.0.0.1"
+
+    @property
+    def url(self) -> str | None:
+        """The address that opens the served run in a browser (``serve_web``), else ``None``."""
+        return web_viewer_url(self.bind, self.web_port, self.grpc_port) if self.serve_web else None
+
+
+def add_live_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--connect [ADDR]``, ``--serve-web``, ``--web-port``, ``--grpc-port`` (as ``rr.script_add_args``)."""
+    group = parser.add_argument_group("live viewing (the .rrd file is written as well)")
+    group.add_argument("--connect", nargs="?", const=DEFAULT_CONNECT_URL, default=None, metavar="ADDR",
+                       help="stream the recording to a running rerun viewer while the run goes "
+                       f"(default address {DEFAULT_CONNECT_URL}; start a viewer with `rerun`)")
+    group.add_argument("--serve-web", action="store_true",
+                       help="serve the recording to a browser while the run goes (prints the address; "
+                       "episodes appear as they finish)")
+    group.add_argument("--web-port", type=int, default=9090, metavar="PORT",
+                       help="web viewer HTTP port of --serve-web (default 9090)")
+    group.add_argument("--grpc-port", type=int, default=9876, metavar="PORT",
+                       help="port of the gRPC server of --serve-web (default 9876)")
+
+
+def live_from_args(args: argparse.Namespace) -> LiveViewing | None:
+    """The :class:`LiveViewing` the flags of :func:`add_live_arguments` ask for, or ``None``."""
+    connect = getattr(args, "connect", None)
+    serve_web = bool(getattr(args, "serve_web", False))
+    if connect is None and not serve_web:
+        return None
+    if connect is not None and not connect.startswith(("rerun://", "rerun+http://", "rerun+https://")):
+        if connect.isdigit():
+            connect = f"rerun+http://127.0.0.1:{connect}/proxy"
+        elif "://" not in connect:
+            connect = f"rerun+http://{connect}/proxy"
+        else:
+            raise InputError(f"--connect {connect}: the address must be rerun+http://HOST:PORT/proxy, HOST:PORT "
+                             "or a port")
+    return LiveViewing(connect=connect, serve_web=serve_web, web_port=getattr(args, "web_port", 9090),
+                       grpc_port=getattr(args, "grpc_port", 9876))
+
 
 def check_rerun_enabled() -> None:
     """Raise ``InputError`` when the environment would make rerun drop the recording silently.
@@ -93,6 +168,8 @@ class RunRecording:
         The run's scenario (its name, seed, grid and sun go into the recording properties).
     algorithms
         The run's algorithms, in order (they fix the colours).
+    live
+        Also stream the recording to a viewer while the run goes (:class:`LiveViewing`).
     application_id
         The rerun application id (the viewer groups recordings by it).
 
@@ -116,13 +193,18 @@ class RunRecording:
         *,
         scenario: Scenario,
         algorithms: list[str],
+        live: LiveViewing | None = None,
         application_id: str = "rover-pareto",
     ) -> None:
         self._path = None if path is None else Path(path)
         self._scenario = scenario
         self._algorithms = list(algorithms)
+        self._live = live
         self._rec: rr.RecordingStream | None = None
         self._episodes: set[str] = set()
+        self._planned: dict[str, tuple[float, float, float | None]] = {}  # length, energy, incidence
+        self._driven: dict[bytes, list[str]] = {}  # planned cells -> episodes that drove them
+        self._rows: list[tuple[str, EpisodeTrace, list[str]]] = []
         if self._path is None:
             return
         check_rerun_enabled()
@@ -138,11 +220,37 @@ class RunRecording:
                              "would be written; pass --no-log to run without one")
         rec.set_log_time_enabled(False)  # sim_time is the only timeline
         try:
-            rec.save(self._path, default_blueprint=blueprint(scenario))
+            if live is None:
+                rec.save(self._path, default_blueprint=blueprint(scenario, self._algorithms))
+            else:
+                self._open_live(rec, live)
+        except InputError:
+            raise
         except Exception as exc:  # rerun raises a plain exception for an unopenable file
             raise InputError(f"recording {self._path} cannot be written: {exc}") from None
         self._rec = rec
         self._send_properties()
+
+    def _open_live(self, rec: rr.RecordingStream, live: LiveViewing) -> None:
+        import rerun as rr
+
+        assert self._path is not None
+        sinks: list[Any] = [rr.FileSink(self._path)]
+        if live.connect is not None:
+            sinks.append(rr.GrpcSink(live.connect))
+        server = None
+        if live.serve_web:
+            try:
+                server = rr.GrpcServerSink(bind_ip=live.bind, port=live.grpc_port)
+            except Exception as exc:
+                raise InputError(f"--serve-web: cannot serve on {live.bind}:{live.grpc_port}: {exc}") from None
+            sinks.append(server)
+        rec.set_sinks(*sinks, default_blueprint=blueprint(self._scenario, self._algorithms))
+        if server is not None:
+            try:
+                rr.serve_web_viewer(web_port=live.web_port, open_browser=False, connect_to=server.uri)
+            except Exception as exc:
+                raise InputError(f"--serve-web: cannot serve the web viewer on port {live.web_port}: {exc}") from None
 
     # -- properties -----------------------------------------------------------------------
 
@@ -150,6 +258,11 @@ class RunRecording:
     def path(self) -> Path | None:
         """The ``.rrd`` file, or ``None`` when the recording is disabled."""
         return self._path
+
+    @property
+    def viewer_url(self) -> str | None:
+        """The browser address of the run (``--serve-web``), else ``None``."""
+        return None if self._live is None or self._path is None else self._live.url
 
     @property
     def enabled(self) -> bool:
@@ -178,6 +291,9 @@ class RunRecording:
 
     def log_plans(self, results: list[PlanResult]) -> None:
         """Log the static world (:func:`sim.recording.world.log_world`): terrain, rocks, sun, plans."""
+        for result in results:
+            for k, m in enumerate(result.paths):
+                self._planned[f"{result.algorithm}-{k}"] = (m.length_m, m.energy_j, m.solar_incidence)
         if self._rec is not None:
             log_world(self._rec, self._scenario, results, self._algorithms)
 
@@ -198,16 +314,63 @@ class RunRecording:
         if name in self._episodes:
             name = f"{name}.{index}"
         self._episodes.add(name)
-        log_episode(self._rec, self._scenario, self._algorithms, name, trace)
+        cells = np.ascontiguousarray(np.asarray(trace.cells, dtype=np.int64).reshape(-1, 2)).tobytes()
+        same_as = list(self._driven.get(cells, [])) if len(trace.cells) else []
+        self._driven.setdefault(cells, []).append(name)
+        self._rows.append((name, trace, same_as))
+        planned = self._planned.get(episode_name(trace))
+        log_episode(self._rec, self._scenario, self._algorithms, name, trace,
+                    planned_energy_j=None if planned is None else planned[1], same_as=same_as)
 
     def log_summary(self, markdown: str) -> None:
-        """Log the run's summary (a markdown table of planned vs simulated) to ``summary``."""
+        """Log the run's summary to ``summary`` (see :meth:`summary_markdown`); ``markdown``, the
+        caller's table, goes to ``tables/run`` (and to ``summary`` when no episode was logged)."""
         rec = self._rec
         if rec is None:
             return
         import rerun as rr
 
-        rec.log("summary", rr.TextDocument(markdown, media_type=rr.MediaType.MARKDOWN), static=True)
+        doc = self.summary_markdown() if self._rows else markdown
+        rec.log("summary", rr.TextDocument(doc, media_type=rr.MediaType.MARKDOWN), static=True)
+        if self._rows:
+            rec.log("tables/run", rr.TextDocument(markdown, media_type=rr.MediaType.MARKDOWN), static=True)
+
+    def summary_markdown(self) -> str:
+        """The recording's summary: one row per episode logged, narrow enough for its view.
+
+        Energies are named by what they are and compared like with like: ``planned`` (the
+        planner's prediction of the electrical energy) against ``electrical`` (simulated), the
+        error between them, and ``mechanical`` (simulated wheel work) beside.
+        """
+        sc = self._scenario
+        lines = [f"### {sc.name} (seed {sc.seed})", "",
+                 "| episode | outcome | length m plan / sim | energy J planned / electrical | err | "
+                 "mechanical J | incidence plan / sim | time s |",
+                 "|---|---|--:|--:|--:|--:|--:|--:|"]
+        notes = []
+        for name, t, same_as in self._rows:
+            planned = self._planned.get(episode_name(t))
+            length = f"{planned[0]:.1f} / {t.distance_m:.1f}" if planned else f"{t.distance_m:.1f}"
+            if planned and planned[1] > 0:
+                energy = f"{planned[1]:.0f} / {t.electrical_energy_j:.0f}"
+                err = f"{(planned[1] - t.electrical_energy_j) / t.electrical_energy_j:+.1%}" \
+                    if t.electrical_energy_j > 0 else "-"
+            else:
+                energy, err = f"- / {t.electrical_energy_j:.0f}", "-"
+            sim_inc = "-" if t.solar_incidence_distance is None else f"{t.solar_incidence_distance:.3f}"
+            plan_inc = "-" if planned is None or planned[2] is None else f"{planned[2]:.3f}"
+            shown = f"{name} (= {', '.join(same_as)})" if same_as else name
+            lines.append(f"| {shown} | {t.outcome} | {length} | {energy} | {err} | {t.energy_j:.0f} | "
+                         f"{plan_inc} / {sim_inc} | {t.duration_s:.1f} |")
+            if same_as:
+                notes.append(f"**{name}** drove the same path as **{', '.join(same_as)}**: their lines "
+                             "and curves coincide (drawn side by side in 3D, thinner on top in the plots).")
+        colours = ", ".join(f"{a} {colour_name(a, self._algorithms)}" for a in self._algorithms)
+        lines += ["", *notes, "", f"Colours: {colours} (lighter: planned).", "",
+                  "Energy: *planned* is the planner's prediction of the electrical energy; *electrical* "
+                  "is drawn from the battery in the simulation; *mechanical* is the wheels' work "
+                  "(in plots/mechanical_energy, not in a default view)."]
+        return "\n".join(lines) + "\n"
 
     # -- closing --------------------------------------------------------------------------
 

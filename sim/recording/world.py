@@ -1,4 +1,11 @@
-"""The static world of a recording: terrain mesh, rocks, sun, start and goal, the planned paths."""
+"""The static world of a recording: terrain mesh, rocks, sun, start and goal, the planned paths.
+
+Planned paths are labelled in the 3D view (``<algorithm>-<k>``; the first path of each algorithm
+shows its label). Paths that are identical cell for cell are drawn side by side, a fraction of a
+cell apart, so that none hides another, and labelled once, ``a-0 = b-0 (same path)``. An elevation
+scale (a column of boxes as tall as the terrain's relief, labelled with the lowest and highest
+elevation) stands beside the map.
+"""
 
 from __future__ import annotations
 
@@ -21,11 +28,20 @@ ROCK_HEIGHT_FRACTION = 0.3
 #: Height of the planned paths above the terrain, metres (keeps them visible over the mesh).
 PLAN_LIFT_M = 0.05
 
+#: Lateral spacing of identical paths drawn side by side, as a fraction of the cell size.
+SHARED_PATH_SPACING = 0.15
+
+#: Colour of the rock boxes: a cool grey that stands out from the warm terrain ramp.
+ROCK_COLOUR = (150, 165, 185)
+
 #: Colours (RGB) given to the algorithms in the order of the run's algorithm list.
 PALETTE: tuple[tuple[int, int, int], ...] = (
     (31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
     (140, 86, 75), (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207),
 )
+
+#: Names of the :data:`PALETTE` colours (for the text that says which colour is which algorithm).
+PALETTE_NAMES = ("blue", "orange", "green", "red", "purple", "brown", "pink", "grey", "olive", "cyan")
 
 #: Stops of the elevation colour ramp (low to high): deep basalt to pale dust.
 _ELEVATION_STOPS = np.array(
@@ -98,6 +114,38 @@ def algorithm_colour(algorithm: str, algorithms: Sequence[str]) -> tuple[int, in
     return PALETTE[i % len(PALETTE)]
 
 
+def colour_name(algorithm: str, algorithms: Sequence[str]) -> str:
+    """The name of :func:`algorithm_colour` (``blue``, ``orange``, ...)."""
+    return PALETTE_NAMES[PALETTE.index(algorithm_colour(algorithm, algorithms))]
+
+
+def shared_path_groups(paths: Sequence[tuple[str, np.ndarray]]) -> list[list[str]]:
+    """Names of the paths that are identical cell for cell, in groups of two or more (input order).
+
+    Parameters
+    ----------
+    paths
+        ``(name, (N, 2) cells)`` pairs, e.g. ``("astar-po-0", cells)``.
+    """
+    groups: dict[bytes, list[str]] = {}
+    for name, cells in paths:
+        arr = np.ascontiguousarray(np.asarray(cells, dtype=np.int64).reshape(-1, 2))
+        if len(arr):
+            groups.setdefault(arr.tobytes(), []).append(name)
+    return [names for names in groups.values() if len(names) > 1]
+
+
+def offset_sideways(xy: np.ndarray, offset: float) -> np.ndarray:
+    """A polyline moved ``offset`` metres to its left (perpendicular to each segment, in the plane)."""
+    xy = np.asarray(xy, dtype=float)
+    if len(xy) < 2 or offset == 0.0:
+        return xy.copy()
+    d = np.gradient(xy, axis=0)
+    norm = np.linalg.norm(d, axis=1, keepdims=True)
+    d = np.divide(d, norm, out=np.zeros_like(d), where=norm > 0)
+    return xy + offset * np.column_stack([-d[:, 1], d[:, 0]])
+
+
 def lighter(rgb: tuple[int, int, int], amount: float = 0.5) -> tuple[int, int, int]:
     """``rgb`` moved ``amount`` of the way towards white."""
     r, g, b = (int(round(v + (255 - v) * amount)) for v in rgb)
@@ -128,21 +176,30 @@ def log_world(rec: rr.RecordingStream, scenario: Scenario, results: list[PlanRes
         z = cm.elevation_m[rocks[:, 0], rocks[:, 1]] + hz
         rec.log("world/obstacles", rr.Boxes3D(
             centers=np.column_stack([xy, z]), half_sizes=[0.4 * s, 0.4 * s, hz],
-            colors=[(95, 60, 45)], fill_mode=rr.components.FillMode.Solid), static=True)
+            colors=[ROCK_COLOUR], fill_mode=rr.components.FillMode.Solid), static=True)
     _log_sun(rec, scenario)
     _log_endpoints(rec, scenario)
+    _log_elevation_scale(rec, scenario)
+    named = [(f"{r.algorithm}-{k}", np.asarray(m.cells, dtype=np.int64).reshape(-1, 2))
+             for r in results for k, m in enumerate(r.paths)]
+    groups = {name: group for group in shared_path_groups(named) for name in group}
     for result in results:
         rgb = algorithm_colour(result.algorithm, algorithms)
         for k, metrics in enumerate(result.paths):
             cells = np.asarray(metrics.cells, dtype=np.int64).reshape(-1, 2)
             if len(cells) == 0:
                 continue
-            xy = cell_to_world(cells, s)
+            name = f"{result.algorithm}-{k}"
+            group = groups.get(name, [name])
+            xy = offset_sideways(cell_to_world(cells, s),
+                                 (group.index(name) - 0.5 * (len(group) - 1)) * SHARED_PATH_SPACING * s)
             z = cm.elevation_m[cells[:, 0], cells[:, 1]] + PLAN_LIFT_M
-            label = f"{result.algorithm}-{k}: {metrics.length_m:.1f} m, {metrics.energy_j:.0f} J"
+            label = " = ".join(group) + " (same path)" if len(group) > 1 else name
+            # one label per algorithm (its first path) and per shared path, at the first member
+            show = group.index(name) == 0 and (k == 0 or len(group) > 1)
             rec.log(f"world/plan/{result.algorithm}/{k}", rr.LineStrips3D(
                 [np.column_stack([xy, z])], radii=0.03 * s, colors=[rgb], labels=[label],
-                show_labels=False), static=True)
+                show_labels=show), static=True)
 
 
 def _log_sun(rec: rr.RecordingStream, scenario: Scenario) -> None:
@@ -154,10 +211,10 @@ def _log_sun(rec: rr.RecordingStream, scenario: Scenario) -> None:
     cm = scenario.costmap
     rows, cols = cm.shape
     span = max(rows, cols) * cm.cell_size_m
-    centre = [0.5 * cols * cm.cell_size_m, 0.5 * rows * cm.cell_size_m,
-              float(cm.elevation_m.max()) + 0.1 * span]
+    x, y = free_corners(scenario, 0.15)[0]
+    origin = [x, y, float(cm.elevation_m.max()) + 0.1 * span]
     rec.log("world/sun", rr.Arrows3D(
-        origins=[centre], vectors=[sun.direction * 0.25 * span], radii=0.01 * span,
+        origins=[origin], vectors=[sun.direction * 0.25 * span], radii=0.01 * span,
         colors=[(255, 200, 0)],
         labels=[f"sun: azimuth {sun.azimuth_deg:g} deg, elevation {sun.elevation_deg:g} deg"]),
         static=True)
@@ -174,3 +231,47 @@ def _log_endpoints(rec: rr.RecordingStream, scenario: Scenario) -> None:
     rec.log("world/endpoints", rr.Points3D(
         np.column_stack([xy, z]), radii=0.2 * cm.cell_size_m, colors=[(0, 200, 0), (220, 0, 0)],
         labels=["start", "goal"]), static=True)
+
+
+def free_corners(scenario: Scenario, inset: float) -> list[tuple[float, float]]:
+    """The map's corners, farthest from the start and the goal first, moved ``inset`` of the map inwards.
+
+    The sun arrow goes to the first, the elevation scale beside the second, so that their labels
+    cover neither endpoint's label nor each other.
+    """
+    cm = scenario.costmap
+    rows, cols = cm.shape
+    w, h = cols * cm.cell_size_m, rows * cm.cell_size_m
+    ends = cell_to_world(np.array([scenario.start, scenario.goal], dtype=np.int64), cm.cell_size_m)
+    corners = np.array([[0.0, 0.0], [w, 0.0], [0.0, h], [w, h]])
+    clearance = np.linalg.norm(corners[:, None, :] - ends[None], axis=2).min(axis=1)
+    centre = np.array([0.5 * w, 0.5 * h])
+    return [(float(x), float(y)) for x, y in corners[np.argsort(-clearance, kind="stable")]
+            + 2.0 * inset * (centre - corners[np.argsort(-clearance, kind="stable")])]
+
+
+def _log_elevation_scale(rec: rr.RecordingStream, scenario: Scenario, segments: int = 8) -> None:
+    """A colour scale for the terrain: stacked boxes from the lowest to the highest elevation, beside the map."""
+    import rerun as rr
+
+    cm = scenario.costmap
+    rows, cols = cm.shape
+    s = cm.cell_size_m
+    w, h = cols * s, rows * s
+    lo, hi = float(cm.elevation_m.min()), float(cm.elevation_m.max())
+    span = max(w, h)
+    tall = max(hi - lo, 0.25 * span)  # a colour bar, as tall as the relief or a quarter of the map
+    side = 0.025 * span
+    cx, cy = free_corners(scenario, 0.0)[1]
+    x = cx + (3.0 * side if cx > 0.5 * w else -3.0 * side)  # just outside the map, by that corner
+    y = cy + (-side if cy > 0.5 * h else side)
+    edges = np.linspace(lo, lo + tall, segments + 1)
+    centres = np.column_stack([np.full(segments, x), np.full(segments, y), 0.5 * (edges[:-1] + edges[1:])])
+    half = [[side, side, 0.5 * tall / segments]] * segments
+    colours = elevation_colors((np.arange(segments) + 0.5) / segments)
+    labels = [""] * segments
+    labels[0] = f"low {lo:.1f} m"
+    labels[-1] = f"terrain colours: high {hi:.1f} m"
+    rec.log("world/elevation_scale", rr.Boxes3D(
+        centers=centres, half_sizes=half, colors=colours, labels=labels, show_labels=True,
+        fill_mode=rr.components.FillMode.Solid), static=True)
