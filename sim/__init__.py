@@ -11,7 +11,37 @@ from pathlib import Path
 
 #: Repository root when running from a source checkout (``models/`` and ``logs/`` beside ``sim/``).
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
-MODELS_DIR = PROJECT_ROOT / "models"
+
+#: File name of the rover's MJCF model, in ``models/`` of a checkout or ``sim/models/`` of a wheel.
+ROVER_MODEL_FILE = "rover.xml"
+
+
+def rover_model_path() -> Path:
+    """The rover's MJCF model: ``models/rover.xml`` of the source checkout, else the copy the
+    package ships (``sim/models/rover.xml`` in an installed wheel: ``pyproject.toml`` maps the
+    repository's top-level ``models/`` to the data package ``sim.models``).
+
+    Returns the checkout's path when neither exists, so that the error names the file to restore.
+    """
+    checkout = PROJECT_ROOT / "models" / ROVER_MODEL_FILE
+    if checkout.is_file():
+        return checkout
+    packaged = Path(__file__).resolve().parent / "models" / ROVER_MODEL_FILE
+    if packaged.is_file():
+        return packaged
+    try:  # an editable install that maps sim.models elsewhere
+        from importlib import resources
+
+        found = resources.files("sim.models") / ROVER_MODEL_FILE
+        if found.is_file():
+            return Path(str(found))
+    except (ModuleNotFoundError, TypeError, OSError):
+        pass
+    return checkout
+
+
+#: Folder of the rover model (see :func:`rover_model_path`).
+MODELS_DIR = rover_model_path().parent
 
 
 def default_log_dir() -> Path:

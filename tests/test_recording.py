@@ -30,7 +30,7 @@ from sim.recording.world import terrain_mesh
 
 ALGORITHMS = ["astar", "pareto"]
 SERIES_ENTITIES = (
-    "plots/power/{e}", "plots/energy/{e}/simulated", "plots/energy/{e}/electrical",
+    "plots/power/{e}", "plots/mechanical_energy/{e}", "plots/energy/{e}/electrical",
     "plots/energy/{e}/planned", "plots/incidence/{e}/simulated", "plots/incidence/{e}/planned",
     "plots/speed/{e}", "plots/cross_track/{e}",
 )
@@ -155,9 +155,11 @@ def test_recording_round_trip(tmp_path: Path, scenario: Scenario) -> None:
         for c in chunks[f"world/rover/{e}"]:
             if not c.is_static:
                 assert c.timeline_names == ["sim_time"]
-        energy = column_values(chunks[f"plots/energy/{e}/simulated"], "Scalars:scalars")
+        energy = column_values(chunks[f"plots/mechanical_energy/{e}"], "Scalars:scalars")
         assert energy[-1] == pytest.approx(trace.energy_j, rel=1e-12)
         assert energy[-1] == pytest.approx(trace.summary()["energy_j"], rel=1e-12)
+        electrical = column_values(chunks[f"plots/energy/{e}/electrical"], "Scalars:scalars")
+        assert electrical[-1] == pytest.approx(trace.electrical_energy_j, rel=1e-12)
 
     h, w = scenario.costmap.shape
     vertices = column_values(chunks["world/terrain"], "Mesh3D:vertex_positions")
@@ -222,7 +224,7 @@ def test_interrupted_run_still_verifies(tmp_path: Path, scenario: Scenario) -> N
     rec.close()  # idempotent
     assert verify_rrd(path) is None
     chunks = read_chunks(path)
-    assert temporal_rows(chunks["plots/energy/astar-0/simulated"]) == first.steps
+    assert temporal_rows(chunks["plots/mechanical_energy/astar-0"]) == first.steps
 
 
 def test_failed_run_in_context_manager_verifies_and_records_status(tmp_path: Path, scenario: Scenario) -> None:
@@ -258,9 +260,9 @@ def test_failed_episode_series_and_bad_series(tmp_path: Path, scenario: Scenario
     chunks = read_chunks(path)
     assert temporal_rows(chunks["plots/speed/astar-0"]) == 40
     assert "plots/speed/pareto-0" not in chunks or temporal_rows(chunks["plots/speed/pareto-0"]) == 0
-    assert temporal_rows(chunks["plots/energy/pareto-0/simulated"]) == 50
+    assert temporal_rows(chunks["plots/mechanical_energy/pareto-0"]) == 50
     assert temporal_rows(chunks["plots/power/astar-0.3"]) == 30  # repeated name gets the index
-    events = column_values(chunks["events"], "TextLog:text")
+    events = [t for name, cs in chunks.items() if name.startswith("events/") for t in column_values(cs, "TextLog:text")]
     assert any("tipped" in e for e in events)
 
 

@@ -43,10 +43,10 @@ def test_run_writes_a_verified_recording(corridor_map: Path, tmp_path: Path, cap
     (episode,) = doc["episodes"]
     assert episode["recording"] == str(rrd)
     chunks = read_chunks(rrd)
-    energy = column_values(chunks["plots/energy/astar-0/simulated"], "Scalars:scalars")
+    energy = column_values(chunks["plots/mechanical_energy/astar-0"], "Scalars:scalars")
     assert energy[-1] == pytest.approx(episode["simulated"]["energy_j"], rel=1e-9)
     rows = temporal_rows(chunks["world/rover/astar-0"])
-    assert rows > 10 and temporal_rows(chunks["plots/energy/astar-0/simulated"]) == rows
+    assert rows > 10 and temporal_rows(chunks["plots/mechanical_energy/astar-0"]) == rows
     h, w = 5, 7
     assert len(column_values(chunks["world/terrain"], "Mesh3D:vertex_positions")) == h * w
     assert column_values(chunks["__properties/status"], "status") == ["complete"]
@@ -67,7 +67,7 @@ def test_interrupted_run_keeps_a_verified_recording(corridor_map: Path, tmp_path
     assert doc["complete"] is False and len(doc["episodes"]) == 1
     chunks = read_chunks(rrd)
     assert column_values(chunks["__properties/status"], "status") == ["interrupted"]
-    assert "plots/energy/astar-0/simulated" in chunks
+    assert "plots/mechanical_energy/astar-0" in chunks
 
 
 def test_rerun_off_is_refused_and_no_log_writes_no_rrd(corridor_map: Path, tmp_path: Path, capsys,

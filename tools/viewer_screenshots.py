@@ -74,7 +74,13 @@ def drag_time_cursor(page, width: int, fraction: float, ruler_y: int) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("rrd", type=Path)
+    parser.add_argument("rrd", type=Path, nargs="?", help="the recording (not with --url)")
+    parser.add_argument("--url", default=None,
+                        help="open this viewer address instead of starting rover view (e.g. the one "
+                        "`rover run --serve-web` prints)")
+    parser.add_argument("--every", type=float, default=None, metavar="S",
+                        help="with --repeat: seconds between further screenshots (a live run filling in)")
+    parser.add_argument("--repeat", type=int, default=0, help="further screenshots, --every S apart")
     parser.add_argument("--out", type=Path, required=True, help="folder of the PNGs")
     parser.add_argument("--name", default="viewer", help="file name stem of the PNGs (default viewer)")
     parser.add_argument("--size", default="1600x1000", help="browser window WIDTHxHEIGHT (default 1600x1000)")
@@ -92,8 +98,13 @@ def main(argv: list[str] | None = None) -> int:
 
     width, height = (int(v) for v in args.size.lower().split("x"))
     args.out.mkdir(parents=True, exist_ok=True)
-    view, url = start_view(args.rrd, args.port, args.grpc_port)
-    print(f"viewer address printed by rover view: {url}")
+    if (args.url is None) == (args.rrd is None):
+        parser.error("give a recording or --url")
+    if args.url is None:
+        view, url = start_view(args.rrd, args.port, args.grpc_port)
+        print(f"viewer address printed by rover view: {url}")
+    else:
+        view, url = None, args.url
     shots: list[Path] = []
     try:
         with sync_playwright() as pw:
@@ -104,6 +115,11 @@ def main(argv: list[str] | None = None) -> int:
             first = args.out / f"{args.name}.png"
             page.screenshot(path=str(first))
             shots.append(first)
+            for i in range(args.repeat):
+                time.sleep(args.every or 10.0)
+                shot = args.out / f"{args.name}-{i + 1}.png"
+                page.screenshot(path=str(shot))
+                shots.append(shot)
             ruler_y = args.ruler if args.ruler is not None else height - TIME_SLIDER["y_from_bottom"]
             for fraction in args.scrub:
                 drag_time_cursor(page, width, fraction, ruler_y)
@@ -113,20 +129,28 @@ def main(argv: list[str] | None = None) -> int:
                 shots.append(shot)
             browser.close()
     finally:
-        view.send_signal(signal.SIGTERM)
-        try:
-            code = view.wait(timeout=15)
-        except subprocess.TimeoutExpired:
-            view.kill()
-            code = view.wait()
-        time.sleep(1)
-        left = leftover_processes(f"--web-viewer-port {args.port}")
-        print(f"rover view stopped by SIGTERM: exit {code}; viewer processes left: {len(left)}")
-        for line in left:
-            print(f"  left running: {line}")
+        left: list[str] = []
+        if view is not None:
+            left = stop_view(view, args.port)
     for shot in shots:
         print(f"wrote {shot}")
     return 0 if not left else 1
+
+
+def stop_view(view: subprocess.Popen[str], port: int) -> list[str]:
+    """SIGTERM ``rover view`` and return the viewer processes still running after it."""
+    view.send_signal(signal.SIGTERM)
+    try:
+        code = view.wait(timeout=15)
+    except subprocess.TimeoutExpired:
+        view.kill()
+        code = view.wait()
+    time.sleep(1)
+    left = leftover_processes(f"--web-viewer-port {port}")
+    print(f"rover view stopped by SIGTERM: exit {code}; viewer processes left: {len(left)}")
+    for line in left:
+        print(f"  left running: {line}")
+    return left
 
 
 if __name__ == "__main__":

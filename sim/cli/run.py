@@ -56,6 +56,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="episodes simulated in parallel (default: min(2, CPU count))")
     parser.add_argument("--all-rocks", action="store_true",
                         help="build every rock, not only those within 3 cells of the path")
+    from sim.recording.session import add_live_arguments
+
+    add_live_arguments(parser)  # --connect [ADDR], --serve-web
 
 
 def print_table(comparisons: list[Any], title: str, stream: Any) -> None:
@@ -138,7 +141,7 @@ def run(args: argparse.Namespace) -> int:
     from sim.physics.scene import check_model_matches, load_rover_spec
     from sim.recording.rrdfile import recording_path
     from sim.recording.runfiles import ensure_log_dir, run_stem
-    from sim.recording.session import RunRecording, check_rerun_enabled
+    from sim.recording.session import RunRecording, check_rerun_enabled, live_from_args
 
     algorithms = check_algorithms(args.algorithm or default_algorithms())
     jobs = args.jobs if args.jobs is not None else min(2, os.cpu_count() or 1)
@@ -164,7 +167,9 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_log:
         check_rerun_enabled()  # RERUN=off would silently drop the recording: refuse it
     rrd = None if args.no_log else recording_path(log_dir, stem)
-    recording = RunRecording(rrd, scenario=scenario, algorithms=algorithms)
+    recording = RunRecording(rrd, scenario=scenario, algorithms=algorithms, live=live_from_args(args))
+    if recording.viewer_url is not None:
+        print(f"rover run: serving the run to a browser while it goes: open {recording.viewer_url}", file=sys.stderr)
     files = _RunFiles(scenario, json_path, rrd, command, recording, err)
     status = "failed"
     try:

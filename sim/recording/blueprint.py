@@ -3,7 +3,9 @@
 The 3D world (and, on a map much larger than the rover, a second tab that follows the first
 episode's rover) above the summary and events; five time-series views on the right. Each plot's
 time axis starts at 0 and runs to the end of the data, so a whole episode is in view whatever the
-time cursor; legends sit in the top-left corner, where the cumulative curves leave room. The side
+time cursor; legends (Energy and Incidence only: the other views use the same colours) sit in the
+top-left corner, where the cumulative energy curves leave room, one entry per episode and one
+``planned (light)`` for all planned curves. The side
 panels start collapsed to give the views the width.
 """
 
@@ -17,9 +19,12 @@ if TYPE_CHECKING:
     from planner.scenarios import Scenario
 
 #: ``(quantity, view title)`` of the time-series views, top to bottom.
-PLOTS = (("energy", "Energy (J): planned vs electrical"), ("power", "Wheel power (W)"),
-         ("incidence", "Panel incidence: planned vs simulated"), ("speed", "Speed (m/s)"),
-         ("cross_track", "Cross-track error (m)"))
+PLOTS = (("energy", "Energy (J): planned vs electrical"), ("power", "Wheel power (W), colours as in Energy"),
+         ("incidence", "Panel incidence: planned vs simulated"), ("speed", "Speed (m/s), colours as in Energy"),
+         ("cross_track", "Cross-track error (m), colours as in Energy"))
+
+#: The views that show a legend (top-left corner); the others use the same colours, one per episode.
+LEGENDS = ("energy", "incidence")
 
 #: A map this many times longer than the rover gets a view that follows the rover.
 FOLLOW_VIEW_RATIO = 60.0
@@ -56,10 +61,11 @@ def blueprint(scenario: Scenario, algorithms: list[str] | None = None) -> Any:
     dx = cx - (sc + 0.5) * cm.cell_size_m
     dy = cy - (sr + 0.5) * cm.cell_size_m
     norm = max((dx * dx + dy * dy) ** 0.5, 1e-9)
-    back = 0.95 * span
+    back = 0.9 * span
+    tx, ty = cx - 0.15 * dx, cy - 0.15 * dy  # a little towards the start, which is nearest the eye
     eye = rrb.EyeControls3D(
-        position=[cx - back * dx / norm, cy - back * dy / norm, top + 0.75 * span + relief],
-        look_target=[cx, cy, float(cm.elevation_m.mean())], eye_up=[0.0, 0.0, 1.0])
+        position=[tx - back * dx / norm, ty - back * dy / norm, top + 1.0 * span + relief],
+        look_target=[tx, ty, float(cm.elevation_m.mean())], eye_up=[0.0, 0.0, 1.0])
     world = rrb.Spatial3DView(origin="/world", name="World", eye_controls=eye,
                               contents=["$origin/**"])
     rover_length = max(scenario.rover.wheelbase_m + 2 * scenario.rover.wheel_radius_m, 1e-3)
@@ -73,9 +79,10 @@ def blueprint(scenario: Scenario, algorithms: list[str] | None = None) -> Any:
                                            tracking_entity=f"/world/rover/{first}"))
         world = rrb.Tabs(world, follow, active_tab=0)
 
-    legend = rrb.archetypes.PlotLegend(corner=rrb.components.Corner2D.LeftTop)
     plots = []
     for quantity, title in PLOTS:
+        legend = rrb.archetypes.PlotLegend(corner=rrb.components.Corner2D.LeftTop,
+                                           visible=quantity in LEGENDS)
         plots.append(rrb.TimeSeriesView(origin=f"/plots/{quantity}", name=title, plot_legend=legend,
                                         axis_x=whole_timeline()))
     return rrb.Blueprint(

@@ -86,9 +86,9 @@ def log_episode(rec: rr.RecordingStream, scenario: Scenario, algorithms: Sequenc
 
     rgb = algorithm_colour(trace.algorithm, algorithms)
     rover_path = f"world/rover/{name}"
-    shown = " = ".join([*same_as, name])
+    shown = f"{name} (same path as {', '.join(same_as)})" if same_as else name
     stagger = list(algorithms).index(trace.algorithm) if trace.algorithm in algorithms else len(algorithms)
-    _log_rover_shapes(rec, scenario, rover_path, rgb, shown, show_label=not same_as, stagger=stagger)
+    _log_rover_shapes(rec, scenario, rover_path, rgb, shown, stagger=stagger)
 
     series = trace.series
     steps = trace.steps
@@ -121,7 +121,7 @@ def log_episode(rec: rr.RecordingStream, scenario: Scenario, algorithms: Sequenc
         if (len(position) - 1) % stride:
             line = np.vstack([line, position[-1:]])
         rec.log(f"world/trajectory/{name}", rr.LineStrips3D(
-            [line], radii=0.02 * scenario.costmap.cell_size_m, colors=[lighter(rgb, 0.3)],
+            [line], radii=rr.components.Radius.ui_points(1.2), colors=[lighter(rgb, 0.3)],
             labels=[f"{name}: {trace.outcome}"], show_labels=False), static=True)
 
     legend_name = f"{name} (= {', '.join(same_as)})" if same_as else name
@@ -150,9 +150,9 @@ def log_episode(rec: rr.RecordingStream, scenario: Scenario, algorithms: Sequenc
 def _log_rover_shapes(rec: rr.RecordingStream, scenario: Scenario, rover_path: str, rgb: tuple[int, int, int],
                       label: str, show_label: bool = True, stagger: int = 0) -> None:
     """Body and panel in the algorithm's colour (the panel a darker shade), black wheels, and a
-    marker: an arrow pointing down at the rover, a twentieth of the map tall (longer by half for
-    each ``stagger``, so that rovers side by side keep their labels apart), carrying its label (a
-    0.5 m rover is a speck on a 100 m map)."""
+    marker: an arrow pointing down at the rover, 7 % of the map tall (leaning one of four
+    ways after the first algorithm's, by ``stagger``, so that rovers on the same spot keep their
+    labels apart), carrying its label (a 0.5 m rover is a speck on a 100 m map)."""
     import rerun as rr
 
     p: RoverParams = scenario.rover
@@ -171,10 +171,14 @@ def _log_rover_shapes(rec: rr.RecordingStream, scenario: Scenario, rover_path: s
         centers=[[0.0, 0.0, 1.3 * r]], half_sizes=[[0.5 * length, 0.5 * width, 0.004]],
         rotation_axis_angles=[rr.RotationAxisAngle(axis=[0.0, 1.0, 0.0], radians=-tilt)],
         colors=[tuple(int(0.55 * v) for v in rgb)], fill_mode=rr.components.FillMode.Solid), static=True)
-    height = max(0.05 * span, 3.0 * r) * (1.0 + 0.5 * stagger)
+    height = max(0.07 * span, 3.0 * r)
+    # rovers on the same spot (a shared path) lean their markers different ways: labels stay apart
+    lean = 0.0 if stagger == 0 else 0.6 * height
+    angle = 0.5 * math.pi * (stagger - 1)
+    top = [lean * math.cos(angle), lean * math.sin(angle), 2.0 * r + height]
     rec.log(f"{rover_path}/marker", rr.Arrows3D(
-        origins=[[0.0, 0.0, 2.0 * r + height]], vectors=[[0.0, 0.0, -height]],
-        radii=max(0.004 * span, 0.1 * r), colors=[rgb], labels=[label], show_labels=show_label), static=True)
+        origins=[top], vectors=[[-top[0], -top[1], -height]],
+        radii=rr.components.Radius.ui_points(2.5), colors=[rgb], labels=[label], show_labels=show_label), static=True)
     hx, hy = 0.5 * p.wheelbase_m, 0.5 * p.track_m
     rec.log(f"{rover_path}/wheels", rr.Cylinders3D(
         lengths=[0.8 * r] * 4, radii=[r] * 4,

@@ -28,6 +28,10 @@ ROCK_HEIGHT_FRACTION = 0.3
 #: Height of the planned paths above the terrain, metres (keeps them visible over the mesh).
 PLAN_LIFT_M = 0.05
 
+#: Width of the planned paths and driven trajectories, in UI points (screen pixels at 100 %
+#: scaling, whatever the map's size: 3 cm lines vanish on a 100 m map).
+LINE_RADIUS_UI = 1.6
+
 #: Lateral spacing of identical paths drawn side by side, as a fraction of the cell size.
 SHARED_PATH_SPACING = 0.15
 
@@ -183,6 +187,7 @@ def log_world(rec: rr.RecordingStream, scenario: Scenario, results: list[PlanRes
     named = [(f"{r.algorithm}-{k}", np.asarray(m.cells, dtype=np.int64).reshape(-1, 2))
              for r in results for k, m in enumerate(r.paths)]
     groups = {name: group for group in shared_path_groups(named) for name in group}
+    labels: list[tuple[np.ndarray, str, tuple[int, int, int]]] = []  # (polyline, text, colour)
     for result in results:
         rgb = algorithm_colour(result.algorithm, algorithms)
         for k, metrics in enumerate(result.paths):
@@ -194,12 +199,47 @@ def log_world(rec: rr.RecordingStream, scenario: Scenario, results: list[PlanRes
             xy = offset_sideways(cell_to_world(cells, s),
                                  (group.index(name) - 0.5 * (len(group) - 1)) * SHARED_PATH_SPACING * s)
             z = cm.elevation_m[cells[:, 0], cells[:, 1]] + PLAN_LIFT_M
-            label = " = ".join(group) + " (same path)" if len(group) > 1 else name
-            # one label per algorithm (its first path) and per shared path, at the first member
-            show = group.index(name) == 0 and (k == 0 or len(group) > 1)
+            line = np.column_stack([xy, z])
+            text = " = ".join(group) + " (same path)" if len(group) > 1 else name
             rec.log(f"world/plan/{result.algorithm}/{k}", rr.LineStrips3D(
-                [np.column_stack([xy, z])], radii=0.03 * s, colors=[rgb], labels=[label],
-                show_labels=show), static=True)
+                [line], radii=rr.components.Radius.ui_points(LINE_RADIUS_UI), colors=[rgb], labels=[text],
+                show_labels=False), static=True)
+            # one label per algorithm (its first path) and per shared path, at the first member
+            if group.index(name) == 0 and (k == 0 or len(group) > 1):
+                labels.append((line, text, rgb))
+    _log_plan_labels(rec, labels, 0.05 * s)
+
+
+def point_along(line: np.ndarray, fraction: float) -> np.ndarray:
+    """The point ``fraction`` of the way along a polyline (by length)."""
+    line = np.asarray(line, dtype=float)
+    if len(line) == 1:
+        return line[0].copy()
+    seg = np.linalg.norm(np.diff(line, axis=0), axis=1)
+    total = float(seg.sum())
+    if total == 0.0:
+        return line[0].copy()
+    target = min(max(fraction, 0.0), 1.0) * total
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    i = int(min(np.searchsorted(cum, target, side="right") - 1, len(seg) - 1))
+    t = (target - cum[i]) / seg[i] if seg[i] > 0 else 0.0
+    return line[i] + t * (line[i + 1] - line[i])
+
+
+def _log_plan_labels(rec: rr.RecordingStream, labels: list[tuple[np.ndarray, str, tuple[int, int, int]]],
+                     radius: float) -> None:
+    """The planned paths' names, as labelled points spread along the paths (25 % to 75 % of the
+    way, one fraction per label) so that labels of paths that run close do not pile up."""
+    import rerun as rr
+
+    if not labels:
+        return
+    n = len(labels)
+    fractions = [0.5] if n == 1 else list(np.linspace(0.25, 0.75, n))
+    points = [point_along(line, f) for (line, _, _), f in zip(labels, fractions, strict=True)]
+    rec.log("world/plan_labels", rr.Points3D(
+        np.array(points), radii=radius, colors=[c for _, _, c in labels], labels=[t for _, t, _ in labels],
+        show_labels=True), static=True)
 
 
 def _log_sun(rec: rr.RecordingStream, scenario: Scenario) -> None:
@@ -269,9 +309,10 @@ def _log_elevation_scale(rec: rr.RecordingStream, scenario: Scenario, segments: 
     centres = np.column_stack([np.full(segments, x), np.full(segments, y), 0.5 * (edges[:-1] + edges[1:])])
     half = [[side, side, 0.5 * tall / segments]] * segments
     colours = elevation_colors((np.arange(segments) + 0.5) / segments)
-    labels = [""] * segments
-    labels[0] = f"low {lo:.1f} m"
-    labels[-1] = f"terrain colours: high {hi:.1f} m"
     rec.log("world/elevation_scale", rr.Boxes3D(
-        centers=centres, half_sizes=half, colors=colours, labels=labels, show_labels=True,
-        fill_mode=rr.components.FillMode.Solid), static=True)
+        centers=centres, half_sizes=half, colors=colours, fill_mode=rr.components.FillMode.Solid), static=True)
+    # labels on points of their own: a label takes its entity's colour, and the pale top box's is unreadable
+    ends = [[x, y, lo], [x, y, lo + tall]]
+    rec.log("world/elevation_scale/labels", rr.Points3D(
+        ends, radii=rr.components.Radius.ui_points(0.5), colors=[(60, 40, 30)],
+        labels=[f"low {lo:.1f} m", f"terrain colours: high {hi:.1f} m"], show_labels=True), static=True)
