@@ -361,22 +361,94 @@ def test_view_headless_says_why(tmp_path: Path, scenario: Scenario, monkeypatch:
     assert launched == []
 
 
-def test_view_launches_the_viewer(tmp_path: Path, scenario: Scenario, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_view_launches_the_viewer(tmp_path: Path, scenario: Scenario, monkeypatch: pytest.MonkeyPatch,
+                                  capsys: pytest.CaptureFixture[str]) -> None:
     path = tmp_path / "run.rrd"
     write_run(path, scenario, [fake_trace(scenario, "astar", 0, 20)])
     monkeypatch.setenv("DISPLAY", ":0")
-
-    class Done:
-        returncode = 0
-
     launched: list[list[str]] = []
-    monkeypatch.setattr(cmd_view.subprocess, "run", lambda cmd, **kw: launched.append(cmd) or Done())
+    monkeypatch.setattr(cmd_view, "run_viewer", lambda cmd, **kw: launched.append(cmd) or 0)
     assert cli_main(["view", str(path)]) == 0
     cmd = launched[-1]
     assert cmd[-1] == str(path)
     assert Path(cmd[0]).name == "rerun" or cmd[1:3] == ["-m", "rerun_cli"]
-    assert cli_main(["view", "--web", "--port", "9111", str(path)]) == 0
+    assert cli_main(["view", "--web", "--port", "9111", "--grpc-port", "9222", str(path)]) == 0
     assert "--web-viewer" in launched[-1] and "9111" in launched[-1] and "127.0.0.1" in launched[-1]
+    assert launched[-1][launched[-1].index("--port") + 1] == "9222"
+    # the printed address opens the recording (the viewer page with ?url= naming the gRPC server)
+    err = capsys.readouterr().err
+    assert "http://127.0.0.1:9111/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A9222%2Fproxy" in err
+
+
+def test_web_viewer_url() -> None:
+    from sim.recording.rrdfile import web_viewer_url
+
+    assert web_viewer_url() == "http://127.0.0.1:9090/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A9876%2Fproxy"
+    assert web_viewer_url("0.0.0.0", 8000, 8001).startswith("http://127.0.0.1:8000/?url=")
+    assert "%5B%3A%3A1%5D" in web_viewer_url("::1")
+
+
+def test_view_rejects_files_that_only_look_like_recordings(tmp_path: Path, scenario: Scenario) -> None:
+    from sim.recording.rrdfile import rrd_header_problem
+
+    good = tmp_path / "good.rrd"
+    write_run(good, scenario, [fake_trace(scenario, "astar", 0, 50)])
+    data = good.read_bytes()
+    assert rrd_header_problem(good) is None
+    cases = {"magic-garbage": b"RRF" + b"garbage" * 20, "header-garbage": data[:12] + b"garbage" * 20,
+             "header-only": data[:12], "bad-version": b"RRF2\x07\x00\x00\x00" + data[8:200],
+             "first-cut": data[:20]}
+    for name, content in cases.items():
+        path = tmp_path / f"{name}.rrd"
+        path.write_bytes(content)
+        assert rrd_header_problem(path) is not None, name
+        with pytest.raises(InputError, match="not a rerun recording"):
+            cmd_view.check_recording_file(path)
+    # a recording still being written (cut inside a later message, no footer) opens
+    growing = tmp_path / "growing.rrd"
+    growing.write_bytes(data[: len(data) // 2])
+    assert cmd_view.check_recording_file(growing) == growing
+
+
+def test_view_stops_the_viewer_and_what_it_started(tmp_path: Path) -> None:
+    """SIGTERM to ``rover view`` stops the viewer's whole process group (here: a shell and a child)."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    pids = tmp_path / "pids"
+    script = f"""
+import sys
+from sim.cli.view import run_viewer
+sys.exit(run_viewer(["sh", "-c", "sleep 300 & echo $$ $! > {pids}; wait"]))
+"""
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).parents[1]))
+    proc = subprocess.Popen([sys.executable, "-c", script], env=env)
+    deadline = time.monotonic() + 30
+    while not (pids.exists() and len(pids.read_text().split()) == 2) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    shell, child = (int(v) for v in pids.read_text().split())
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=20) == 128 + signal.SIGTERM
+    time.sleep(0.2)
+    assert not [pid for pid in (shell, child) if _alive(pid)]
+
+
+def _alive(pid: int) -> bool:
+    """Whether a process runs (a zombie nobody reaped, as under a container's init, does not)."""
+    import os
+
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return True
+    return state not in ("Z", "X")
 
 
 def test_headless_reason() -> None:
@@ -384,3 +456,125 @@ def test_headless_reason() -> None:
     assert cmd_view.headless_reason({"DISPLAY": ":1"}, "linux") is None
     assert cmd_view.headless_reason({"WAYLAND_DISPLAY": "wayland-0"}, "linux") is None
     assert cmd_view.headless_reason({}, "darwin") is None
+
+
+# -- what the viewer shows -------------------------------------------------------------------------
+
+
+def test_shared_paths_energies_and_events(tmp_path: Path, scenario: Scenario) -> None:
+    """Episodes on the same path say so; energies are named; each episode's event is at its end time."""
+    from sim.recording.world import offset_sideways, shared_path_groups
+
+    first, second = fake_trace(scenario, "astar", 0, 300), fake_trace(scenario, "pareto", 0, 200)
+    path = tmp_path / "shared.rrd"
+    write_run(path, scenario, [first, second])  # fake plans: every path is the same staircase
+    chunks = read_chunks(path)
+    summary = column_values(chunks["summary"], "TextDocument:text")[0]
+    assert "energy J planned / electrical" in summary and "mechanical J" in summary
+    assert "pareto-0 (= astar-0)" in summary and "same path as" in summary
+    assert "astar blue" in summary and "pareto orange" in summary
+    assert "simulated J" in column_values(chunks["tables/run"], "TextDocument:text")[0]  # the caller's table
+    labels = column_values(chunks["world/plan_labels"], "Points3D:labels")
+    assert labels == ["astar-0 = pareto-0 = pareto-1 = pareto-2 (same path)"]
+    names = column_values(chunks["plots/energy/pareto-0/electrical"], "SeriesLines:names")
+    assert names == ["pareto-0 (= astar-0)"]
+    assert column_values(chunks["plots/energy/pareto-0/planned"], "SeriesLines:names") == ["planned (light)"]
+    events = {name: column_values(cs, "TextLog:text")[0] for name, cs in chunks.items() if name.startswith("events/")}
+    assert set(events) == {"events/astar-0", "events/pareto-0"}
+    assert "planned 300 J" in events["events/astar-0"] and "mechanical" in events["events/astar-0"]
+    assert "same path as astar-0" in events["events/pareto-0"]
+    (event_chunk,) = [c for c in chunks["events/pareto-0"] if not c.is_static]
+    assert event_chunk.timeline_names == ["sim_time"]
+
+    groups = shared_path_groups([("a", np.array([[0, 0], [1, 1]])), ("b", np.array([[0, 0], [1, 1]])),
+                                 ("c", np.array([[0, 0], [1, 0]]))])
+    assert groups == [["a", "b"]]
+    line = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])
+    assert offset_sideways(line, 0.5)[:, 1] == pytest.approx([0.5, 0.5, 0.5])  # left of +x is +y
+
+
+def test_blueprint_spans_the_episodes_and_keeps_legends_small(tmp_path: Path, scenario: Scenario) -> None:
+    from rerun.chunk import RrdReader
+
+    path = tmp_path / "bp.rrd"
+    write_run(path, scenario, [fake_trace(scenario, "astar", 0, 20)])
+    reader = RrdReader(path)
+    (blueprint,) = reader.blueprints()
+    parts: dict[str, list[Any]] = defaultdict(list)
+    for chunk in reader.stream(store=blueprint):
+        parts[chunk.entity_path].append(chunk)
+    axes = [c for p, cs in parts.items() if p.endswith("/TimeAxis") for c in cs]
+    legends = [c for p, cs in parts.items() if p.endswith("/PlotLegend") for c in cs]
+    assert len({c.entity_path for c in axes}) == 5 and len({c.entity_path for c in legends}) == 5
+    visible = column_values(legends, "PlotLegend:visible")
+    assert sorted(bool(v) for v in visible) == [False, False, False, True, True]
+    assert all(v == 1 for v in column_values(legends, "PlotLegend:corner"))  # LeftTop
+
+
+def test_live_arguments() -> None:
+    import argparse
+
+    from sim.recording.session import DEFAULT_CONNECT_URL, add_live_arguments, live_from_args
+
+    parser = argparse.ArgumentParser()
+    add_live_arguments(parser)
+    assert live_from_args(parser.parse_args([])) is None
+    assert live_from_args(parser.parse_args(["--connect"])).connect == DEFAULT_CONNECT_URL
+    assert live_from_args(parser.parse_args(["--connect", "9877"])).connect == "rerun+http://127.0.0.1:9877/proxy"
+    assert live_from_args(parser.parse_args(["--connect", "host:1"])).connect == "rerun+http://host:1/proxy"
+    live = live_from_args(parser.parse_args(["--serve-web", "--web-port", "9300", "--grpc-port", "9301"]))
+    assert live.serve_web and live.url == "http://127.0.0.1:9300/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A9301%2Fproxy"
+    with pytest.raises(InputError):
+        live_from_args(parser.parse_args(["--connect", "http://x/y"]))
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return int(sock.getsockname()[1])
+
+
+def test_connect_streams_to_a_viewer_and_still_writes_the_file(tmp_path: Path, scenario: Scenario) -> None:
+    """``--connect``: a rerun server (standing in for a viewer) receives the run; the .rrd is complete."""
+    import subprocess
+    import time
+
+    from sim.recording.rrdfile import rerun_cli_command
+    from sim.recording.session import LiveViewing
+
+    port = _free_port()
+    received = tmp_path / "received.rrd"
+    server = subprocess.Popen([*rerun_cli_command(), "--serve-grpc", "--port", str(port), "--save", str(received)],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        time.sleep(1.5)
+        path = tmp_path / "live.rrd"
+        live = LiveViewing(connect=f"rerun+http://127.0.0.1:{port}/proxy")
+        with RunRecording(path, scenario=scenario, algorithms=ALGORITHMS, live=live) as rec:
+            assert rec.viewer_url is None
+            rec.log_plans(fake_plans(scenario))
+            rec.log_episode(0, fake_trace(scenario, "astar", 0, 100))
+            rec.log_summary("| a |\n|---|\n| 1 |\n")
+        assert verify_rrd(path) is None
+        assert temporal_rows(read_chunks(path)["world/rover/astar-0"]) == 100
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline and not (received.exists() and received.stat().st_size > 10_000):
+            time.sleep(0.2)
+        assert received.exists() and received.stat().st_size > 10_000
+    finally:
+        server.terminate()
+        server.wait(timeout=20)
+
+
+def test_serve_web_writes_the_file_and_gives_the_address(tmp_path: Path, scenario: Scenario) -> None:
+    from sim.recording.session import LiveViewing
+
+    live = LiveViewing(serve_web=True, web_port=_free_port(), grpc_port=_free_port())
+    path = tmp_path / "served.rrd"
+    with RunRecording(path, scenario=scenario, algorithms=ALGORITHMS, live=live) as rec:
+        assert rec.viewer_url == live.url and f":{live.web_port}/?url=" in live.url
+        rec.log_plans(fake_plans(scenario))
+        rec.log_episode(0, fake_trace(scenario, "astar", 0, 50))
+    assert verify_rrd(path) is None

@@ -89,6 +89,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="fractions of the time ruler to drag the cursor to, one screenshot each")
     parser.add_argument("--ruler", type=int, default=None,
                         help="y (CSS px) of the time slider (default: 15 px above the bottom)")
+    parser.add_argument("--click", action="append", default=[], metavar="X,Y",
+                        help="click here (CSS px) after the page has rendered, e.g. a view's tab; repeatable")
     parser.add_argument("--port", type=int, default=9190, help="web viewer port (default 9190)")
     parser.add_argument("--grpc-port", type=int, default=9877, help="gRPC port (default 9877)")
     parser.add_argument("--chromium", default="/usr/bin/chromium")
@@ -112,6 +114,10 @@ def main(argv: list[str] | None = None) -> int:
             page = browser.new_page(viewport={"width": width, "height": height})
             page.goto(url)
             time.sleep(args.wait)
+            for xy in args.click:
+                x, y = (float(v) for v in xy.split(","))
+                page.mouse.click(x, y)
+                time.sleep(2)
             first = args.out / f"{args.name}.png"
             page.screenshot(path=str(first))
             shots.append(first)

@@ -148,11 +148,12 @@ def log_episode(rec: rr.RecordingStream, scenario: Scenario, algorithms: Sequenc
 
 
 def _log_rover_shapes(rec: rr.RecordingStream, scenario: Scenario, rover_path: str, rgb: tuple[int, int, int],
-                      label: str, show_label: bool = True, stagger: int = 0) -> None:
+                      label: str, show_label: bool = False, stagger: int = 0) -> None:
     """Body and panel in the algorithm's colour (the panel a darker shade), black wheels, and a
-    marker: an arrow pointing down at the rover, 7 % of the map tall (leaning one of four
-    ways after the first algorithm's, by ``stagger``, so that rovers on the same spot keep their
-    labels apart), carrying its label (a 0.5 m rover is a speck on a 100 m map)."""
+    marker: an arrow pointing down at the rover, 7 % of the map tall, with a dot of constant screen
+    size at its head (a 0.5 m rover is a speck on a 100 m map) that carries the rover's name
+    (shown on hover, or always with ``show_label``); after the first algorithm's, markers lean
+    one of four ways, by ``stagger``, so that rovers on the same spot all show."""
     import rerun as rr
 
     p: RoverParams = scenario.rover
@@ -172,13 +173,17 @@ def _log_rover_shapes(rec: rr.RecordingStream, scenario: Scenario, rover_path: s
         rotation_axis_angles=[rr.RotationAxisAngle(axis=[0.0, 1.0, 0.0], radians=-tilt)],
         colors=[tuple(int(0.55 * v) for v in rgb)], fill_mode=rr.components.FillMode.Solid), static=True)
     height = max(0.07 * span, 3.0 * r)
-    # rovers on the same spot (a shared path) lean their markers different ways: labels stay apart
+    # rovers on the same spot (a shared path) lean their markers different ways, so all show
     lean = 0.0 if stagger == 0 else 0.6 * height
     angle = 0.5 * math.pi * (stagger - 1)
     top = [lean * math.cos(angle), lean * math.sin(angle), 2.0 * r + height]
     rec.log(f"{rover_path}/marker", rr.Arrows3D(
-        origins=[top], vectors=[[-top[0], -top[1], -height]],
-        radii=rr.components.Radius.ui_points(2.5), colors=[rgb], labels=[label], show_labels=show_label), static=True)
+        origins=[top], vectors=[[-top[0], -top[1], -height]], radii=rr.components.Radius.ui_points(1.5),
+        colors=[rgb]), static=True)
+    # the head: a dot of constant screen size, named on hover (labels of rovers side by side would pile up)
+    rec.log(f"{rover_path}/marker/head", rr.Points3D(
+        [top], radii=rr.components.Radius.ui_points(5.0), colors=[rgb], labels=[label],
+        show_labels=show_label), static=True)
     hx, hy = 0.5 * p.wheelbase_m, 0.5 * p.track_m
     rec.log(f"{rover_path}/wheels", rr.Cylinders3D(
         lengths=[0.8 * r] * 4, radii=[r] * 4,
