@@ -61,6 +61,8 @@ def blueprint(scenario: Scenario, algorithms: list[str] | None = None) -> Any:
     dx = cx - (sc + 0.5) * cm.cell_size_m
     dy = cy - (sr + 0.5) * cm.cell_size_m
     norm = max((dx * dx + dy * dy) ** 0.5, 1e-9)
+    gx, gy = (gc - sc) * cm.cell_size_m, (gr - sr) * cm.cell_size_m
+    gnorm = max((gx * gx + gy * gy) ** 0.5, 1e-9)
     back = 0.9 * span
     tx, ty = cx - 0.15 * dx, cy - 0.15 * dy  # a little towards the start, which is nearest the eye
     eye = rrb.EyeControls3D(
@@ -71,12 +73,13 @@ def blueprint(scenario: Scenario, algorithms: list[str] | None = None) -> Any:
     rover_length = max(scenario.rover.wheelbase_m + 2 * scenario.rover.wheel_radius_m, 1e-3)
     if algorithms and span > FOLLOW_VIEW_RATIO * rover_length:
         first = f"{algorithms[0]}-0"
+        start = [(sc + 0.5) * cm.cell_size_m, (sr + 0.5) * cm.cell_size_m, float(cm.elevation_m[sr, sc])]
+        back, up = 14.0 * rover_length, 7.0 * rover_length  # behind the start, facing the goal
         follow = rrb.Spatial3DView(
             origin="/world", name=f"Follow {first}",
-            eye_controls=rrb.EyeControls3D(position=[-6.0 * rover_length, -6.0 * rover_length,
-                                                     top + 6.0 * rover_length],
-                                           look_target=[cx, cy, top],
-                                           tracking_entity=f"/world/rover/{first}"))
+            eye_controls=rrb.EyeControls3D(
+                position=[start[0] - back * gx / gnorm, start[1] - back * gy / gnorm, start[2] + up],
+                look_target=start, eye_up=[0.0, 0.0, 1.0], tracking_entity=f"/world/rover/{first}"))
         world = rrb.Tabs(world, follow, active_tab=0)
 
     plots = []

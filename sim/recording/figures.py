@@ -2,8 +2,10 @@
 
 :func:`plot_front` draws two panels: the Pareto front in objective space (the first two
 objectives; with three or more, the third colours the points) with the single-path algorithms'
-cost vectors marked, and the paths on the map (elevation shaded, rocks black, front paths coloured
-by their first objective, single paths drawn on top).
+cost vectors marked, and the paths on the map (elevation shaded, rocks dark grey, front paths
+coloured by their first objective, single paths drawn on top: ``astar-po`` red, the others black).
+Single-path algorithms that found the same path say so in the legends
+(``astar-po (= astar-norm)``): their markers and lines coincide.
 """
 
 from __future__ import annotations
@@ -82,9 +84,18 @@ def plot_front(
             sc = ax_obj.scatter(front[:, 0], front[:, 1], s=14, c=front[:, 2], cmap="viridis", zorder=2,
                                 label=f"pareto front ({len(front)} paths)")
             fig.colorbar(sc, ax=ax_obj, label=_label(names[2]))
+    from sim.recording.world import shared_path_groups
+
+    order = list(singles)
+    alg_colour = {alg: "tab:red" if alg == "astar-po" else "k" for alg in order}
+    same: dict[str, list[str]] = {}
+    for group in shared_path_groups([(alg, cells) for alg, (_, cells) in singles.items()]):
+        for i, alg in enumerate(group):
+            same[alg] = group[:i]
+    names_shown = {alg: f"{alg} (= {', '.join(same[alg])})" if same.get(alg) else alg for alg in order}
     for alg, (vec, _) in singles.items():
         ax_obj.scatter([vec[0]], [vec[1]], s=70, marker=MARKERS.get(alg, "o"), facecolors="none",
-                       edgecolors="tab:red" if alg == "astar-po" else "k", linewidths=1.6, zorder=3, label=alg)
+                       edgecolors=alg_colour[alg], linewidths=1.6, zorder=3, label=names_shown[alg])
     ax_obj.set_xlabel(_label(names[0]))
     ax_obj.set_ylabel(_label(names[1]))
     ax_obj.grid(alpha=0.3)
@@ -95,15 +106,15 @@ def plot_front(
     cm = scenario.costmap
     ax_map.imshow(cm.elevation_m, origin="lower", cmap="terrain", alpha=0.85)
     rocks = np.ma.masked_where(~cm.obstacle.astype(bool), np.ones(cm.shape))
-    ax_map.imshow(rocks, origin="lower", cmap="gray_r", vmin=0, vmax=1, interpolation="nearest")
+    ax_map.imshow(rocks, origin="lower", cmap="gray_r", vmin=0, vmax=1.6, interpolation="nearest")
     if len(front_paths):
         colours = matplotlib.colormaps["plasma"](np.linspace(0, 0.9, len(front_paths)))
         for cells, colour in zip(front_paths, colours, strict=True):
             ax_map.plot(cells[:, 1], cells[:, 0], color=colour, lw=1.2, alpha=0.8)
     styles = ("-", "--", "-.", ":")
     for i, (alg, (_, cells)) in enumerate(singles.items()):
-        ax_map.plot(cells[:, 1], cells[:, 0], color="tab:red" if alg == "astar-po" else "k", lw=1.4,
-                    ls=styles[i % len(styles)], alpha=0.8, label=alg)
+        ax_map.plot(cells[:, 1], cells[:, 0], color=alg_colour[alg], lw=2.2 if not same.get(alg) else 1.4,
+                    ls=styles[i % len(styles)], alpha=0.95, label=names_shown[alg])
     ax_map.plot([scenario.start[1]], [scenario.start[0]], "o", color="lime", mec="k", ms=8, label="start")
     ax_map.plot([scenario.goal[1]], [scenario.goal[0]], "*", color="gold", mec="k", ms=12, label="goal")
     ax_map.set_xlabel("col")
