@@ -79,7 +79,7 @@ def blueprint(scenario: Scenario, algorithms: list[str] | None = None) -> Any:
             origin="/world", name=f"Follow {first}",
             eye_controls=rrb.EyeControls3D(
                 position=[start[0] - back * gx / gnorm, start[1] - back * gy / gnorm, start[2] + up],
-                look_target=start, eye_up=[0.0, 0.0, 1.0], tracking_entity=f"/world/rover/{first}"))
+                look_target=start, eye_up=[0.0, 0.0, 1.0], tracking_entity=f"/world/rover/{first}/marker"))
         world = rrb.Tabs(world, follow, active_tab=0)
 
     plots = []

@@ -1,17 +1,21 @@
-"""A recording file: where it goes, the rerun command line, and checking that a file is complete."""
+"""A recording file: where it goes (and where else it streams: live viewing), the rerun command
+line, the web viewer's address, and checking that a file is a recording and is complete."""
 
 from __future__ import annotations
 
+import argparse
 import importlib.util
 import re
 import shutil
 import struct
 import subprocess
 import sys
+from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
 from urllib.parse import quote
 
+from planner.errors import InputError
 from sim.recording.runfiles import ensure_log_dir
 
 
@@ -183,3 +187,65 @@ def _stream_header_problem(head: bytes) -> str | None:
     if compression not in (0, 1) or serializer not in (1, 2) or head[10:12] != b"\0\0":
         return "bad encoding options in its header"
     return None
+
+
+#: Where ``--connect`` streams to without an address (a ``rerun`` viewer started with no arguments).
+DEFAULT_CONNECT_URL = "rerun+http://127.0.0.1:9876/proxy"
+
+
+@dataclass(frozen=True)
+class LiveViewing:
+    """Where a recording goes besides its file, while the run goes.
+
+    Attributes
+    ----------
+    connect
+        gRPC address of a running viewer to stream to (``rerun+http://HOST:PORT/proxy``), or ``None``.
+    serve_web
+        Host a gRPC server (on ``bind``:``grpc_port``) and the web viewer (on ``web_port``; rerun
+        serves its page on every interface) in this process.
+    """
+
+    connect: str | None = None
+    serve_web: bool = False
+    web_port: int = 9090
+    grpc_port: int = 9876
+    bind: str = "127.0.0.1"
+
+    @property
+    def url(self) -> str | None:
+        """The address that opens the served run in a browser (``serve_web``), else ``None``."""
+        return web_viewer_url(self.bind, self.web_port, self.grpc_port) if self.serve_web else None
+
+
+def add_live_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--connect [ADDR]``, ``--serve-web``, ``--web-port``, ``--grpc-port`` (as ``rr.script_add_args``)."""
+    group = parser.add_argument_group("live viewing (the .rrd file is written as well)")
+    group.add_argument("--connect", nargs="?", const=DEFAULT_CONNECT_URL, default=None, metavar="ADDR",
+                       help="stream the recording to a running rerun viewer while the run goes "
+                       f"(default address {DEFAULT_CONNECT_URL}; start a viewer with `rerun`)")
+    group.add_argument("--serve-web", action="store_true",
+                       help="serve the recording to a browser while the run goes (prints the address; "
+                       "episodes appear as they finish)")
+    group.add_argument("--web-port", type=int, default=9090, metavar="PORT",
+                       help="web viewer HTTP port of --serve-web (default 9090)")
+    group.add_argument("--grpc-port", type=int, default=9876, metavar="PORT",
+                       help="port of the gRPC server of --serve-web (default 9876)")
+
+
+def live_from_args(args: argparse.Namespace) -> LiveViewing | None:
+    """The :class:`LiveViewing` the flags of :func:`add_live_arguments` ask for, or ``None``."""
+    connect = getattr(args, "connect", None)
+    serve_web = bool(getattr(args, "serve_web", False))
+    if connect is None and not serve_web:
+        return None
+    if connect is not None and not connect.startswith(("rerun://", "rerun+http://", "rerun+https://")):
+        if connect.isdigit():
+            connect = f"rerun+http://127.0.0.1:{connect}/proxy"
+        elif "://" not in connect:
+            connect = f"rerun+http://{connect}/proxy"
+        else:
+            raise InputError(f"--connect {connect}: the address must be rerun+http://HOST:PORT/proxy, HOST:PORT "
+                             "or a port")
+    return LiveViewing(connect=connect, serve_web=serve_web, web_port=getattr(args, "web_port", 9090),
+                       grpc_port=getattr(args, "grpc_port", 9876))

@@ -8,14 +8,18 @@ A :class:`RunRecording` writes, in this order:
 * static geometry (:meth:`RunRecording.log_plans`): ``world`` (RIGHT_HAND_Z_UP, metres),
   ``world/terrain`` (a mesh with one vertex per cell centre, coloured by elevation),
   ``world/obstacles`` (one box per rock cell), ``world/plan/<algorithm>/<k>`` (one line per
-  planned path, one colour per algorithm) and ``world/sun`` (an arrow towards the sun);
+  planned path, one colour per algorithm; identical paths side by side), ``world/plan_labels``
+  (their names), ``world/elevation_scale`` (the terrain's colour scale) and ``world/sun`` (an
+  arrow towards the sun);
 * per episode (:meth:`RunRecording.log_episode`), over the ``sim_time`` duration timeline:
   ``world/rover/<episode>`` (Transform3D; static ``body``, ``panel`` and ``wheels`` shapes under
-  it), ``world/trajectory/<episode>`` (the driven path), ``events`` (the outcome, at the last
-  step) and ``plots/<quantity>/<episode>[/<series>]`` for ``power``, ``energy`` (``simulated``,
-  ``electrical`` and ``planned``), ``incidence`` (``simulated`` and ``planned``), ``speed`` and
-  ``cross_track``. Episodes are named ``<algorithm>-<k>`` and all start at ``sim_time`` 0, so
-  the rovers of a run drive side by side in the viewer;
+  it, and a ``marker`` arrow and dot that stay visible on a large map),
+  ``world/trajectory/<episode>`` (the driven path), ``events/<episode>`` (the outcome with every
+  energy named, at the last step; one entity per episode, so the Events view lists them in time
+  order) and ``plots/<quantity>/<episode>[/<series>]`` for ``power``, ``energy`` (``planned``
+  and ``electrical``: like with like), ``mechanical_energy``, ``incidence`` (``simulated`` and
+  ``planned``), ``speed`` and ``cross_track``. Episodes are named ``<algorithm>-<k>`` and all
+  start at ``sim_time`` 0, so the rovers of a run drive side by side in the viewer;
 * ``summary`` (:meth:`RunRecording.log_summary`): a markdown table of every episode, each energy
   named by what it is (planned, electrical, mechanical), which algorithms share a path and which
   colour is which algorithm; the caller's own table goes to ``tables/run``.
@@ -42,13 +46,11 @@ silently; :func:`check_rerun_enabled` turns that into an :class:`~planner.errors
 
 from __future__ import annotations
 
-import argparse
 import os
 import signal
 import sys
 import threading
 import uuid
-from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
 from typing import TYPE_CHECKING, Any
@@ -57,7 +59,13 @@ import numpy as np
 
 from planner.errors import InputError
 from sim.recording.blueprint import blueprint
-from sim.recording.rrdfile import package_version, web_viewer_url
+from sim.recording.rrdfile import (  # noqa: F401  (the live-viewing flags, re-exported for rover run)
+    DEFAULT_CONNECT_URL,
+    LiveViewing,
+    add_live_arguments,
+    live_from_args,
+    package_version,
+)
 from sim.recording.runfiles import ensure_log_dir
 from sim.recording.series import episode_name, log_episode
 from sim.recording.world import colour_name, log_world
@@ -71,68 +79,6 @@ if TYPE_CHECKING:
 
 #: Values of the ``RERUN`` environment variable that make the SDK drop all logging.
 RERUN_OFF_VALUES = ("off", "0", "false")
-
-#: Where ``--connect`` streams to without an address (a ``rerun`` viewer started with no arguments).
-DEFAULT_CONNECT_URL = "rerun+http://127.0.0.1:9876/proxy"
-
-
-@dataclass(frozen=True)
-class LiveViewing:
-    """Where a recording goes besides its file, while the run goes.
-
-    Attributes
-    ----------
-    connect
-        gRPC address of a running viewer to stream to (``rerun+http://HOST:PORT/proxy``), or ``None``.
-    serve_web
-        Host a gRPC server (on ``bind``:``grpc_port``) and the web viewer (on ``web_port``; rerun
-        serves its page on every interface) in this process.
-    """
-
-    connect: str | None = None
-    serve_web: bool = False
-    web_port: int = 9090
-    grpc_port: int = 9876
-    bind: str = "127.0.0.1"
-
-    @property
-    def url(self) -> str | None:
-        """The address that opens the served run in a browser (``serve_web``), else ``None``."""
-        return web_viewer_url(self.bind, self.web_port, self.grpc_port) if self.serve_web else None
-
-
-def add_live_arguments(parser: argparse.ArgumentParser) -> None:
-    """``--connect [ADDR]``, ``--serve-web``, ``--web-port``, ``--grpc-port`` (as ``rr.script_add_args``)."""
-    group = parser.add_argument_group("live viewing (the .rrd file is written as well)")
-    group.add_argument("--connect", nargs="?", const=DEFAULT_CONNECT_URL, default=None, metavar="ADDR",
-                       help="stream the recording to a running rerun viewer while the run goes "
-                       f"(default address {DEFAULT_CONNECT_URL}; start a viewer with `rerun`)")
-    group.add_argument("--serve-web", action="store_true",
-                       help="serve the recording to a browser while the run goes (prints the address; "
-                       "episodes appear as they finish)")
-    group.add_argument("--web-port", type=int, default=9090, metavar="PORT",
-                       help="web viewer HTTP port of --serve-web (default 9090)")
-    group.add_argument("--grpc-port", type=int, default=9876, metavar="PORT",
-                       help="port of the gRPC server of --serve-web (default 9876)")
-
-
-def live_from_args(args: argparse.Namespace) -> LiveViewing | None:
-    """The :class:`LiveViewing` the flags of :func:`add_live_arguments` ask for, or ``None``."""
-    connect = getattr(args, "connect", None)
-    serve_web = bool(getattr(args, "serve_web", False))
-    if connect is None and not serve_web:
-        return None
-    if connect is not None and not connect.startswith(("rerun://", "rerun+http://", "rerun+https://")):
-        if connect.isdigit():
-            connect = f"rerun+http://127.0.0.1:{connect}/proxy"
-        elif "://" not in connect:
-            connect = f"rerun+http://{connect}/proxy"
-        else:
-            raise InputError(f"--connect {connect}: the address must be rerun+http://HOST:PORT/proxy, HOST:PORT "
-                             "or a port")
-    return LiveViewing(connect=connect, serve_web=serve_web, web_port=getattr(args, "web_port", 9090),
-                       grpc_port=getattr(args, "grpc_port", 9876))
-
 
 def check_rerun_enabled() -> None:
     """Raise ``InputError`` when the environment would make rerun drop the recording silently.
