@@ -93,6 +93,9 @@ def main(argv: list[str] | None = None) -> int:
                         help="click here (CSS px) after the page has rendered, e.g. a view's tab; repeatable")
     parser.add_argument("--port", type=int, default=9190, help="web viewer port (default 9190)")
     parser.add_argument("--grpc-port", type=int, default=9877, help="gRPC port (default 9877)")
+    parser.add_argument("--max-width", type=int, default=None, metavar="PX",
+                        help="scale the PNGs down to this width and reduce them to 256 colours (small "
+                        "images for docs/)")
     parser.add_argument("--chromium", default="/usr/bin/chromium")
     args = parser.parse_args(argv)
 
@@ -139,8 +142,21 @@ def main(argv: list[str] | None = None) -> int:
         if view is not None:
             left = stop_view(view, args.port)
     for shot in shots:
-        print(f"wrote {shot}")
+        if args.max_width:
+            shrink(shot, args.max_width)
+        print(f"wrote {shot} ({shot.stat().st_size // 1024} KiB)")
     return 0 if not left else 1
+
+
+def shrink(path: Path, max_width: int) -> None:
+    """Scale a PNG down to ``max_width`` pixels wide and store it with a 256-colour palette."""
+    from PIL import Image
+
+    with Image.open(path) as im:
+        im = im.convert("RGB")
+        if im.width > max_width:
+            im = im.resize((max_width, round(im.height * max_width / im.width)), Image.Resampling.LANCZOS)
+        im.quantize(colors=256, method=Image.Quantize.MEDIANCUT).save(path, optimize=True)
 
 
 def stop_view(view: subprocess.Popen[str], port: int) -> list[str]:
