@@ -110,7 +110,7 @@ def _die_with_parent() -> None:  # pragma: no cover - runs in the child between 
     os.setpgid(0, 0)
 
 
-def run_viewer(cmd: list[str], grace_s: float = 3.0) -> int:
+def run_viewer(cmd: list[str], grace_s: float = 3.0, env: dict[str, str] | None = None) -> int:
     """Run the viewer ``cmd`` until it exits or ``rover view`` is told to stop; stop all of it then.
 
     The viewer runs in its own process group, so stopping it stops whatever it started; on Ctrl-C,
@@ -127,7 +127,7 @@ def run_viewer(cmd: list[str], grace_s: float = 3.0) -> int:
     previous = {s: signal.signal(s, stop) for s in STOP_SIGNALS} if in_main else {}
     proc = None
     try:
-        proc = subprocess.Popen(cmd, preexec_fn=_die_with_parent if in_main else None)  # noqa: PLW1509
+        proc = subprocess.Popen(cmd, env=env, preexec_fn=_die_with_parent if in_main else None)  # noqa: PLW1509
         return proc.wait()
     except _Stop:
         return 128 + stopped[0]
@@ -191,8 +191,10 @@ def run(args: argparse.Namespace) -> int:
     if args.web:
         print(f"rover view: serving {path}; open {web_viewer_url(args.bind, args.port, grpc_port)} "
               "(the page needs a few seconds; Ctrl-C to stop)", file=sys.stderr, flush=True)
+    env = dict(os.environ)
+    env.setdefault("RUST_LOG", "warn")  # the address above is what matters; not rerun's INFO lines
     try:
-        return run_viewer(cmd)
+        return run_viewer(cmd, env=env)
     except FileNotFoundError:
         print(f"rover view: the rerun viewer ({cmd[0]}) is not installed: pip install 'rerun-sdk==0.41.*'",
               file=sys.stderr)
