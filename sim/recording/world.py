@@ -228,14 +228,14 @@ def point_along(line: np.ndarray, fraction: float) -> np.ndarray:
 
 def _log_plan_labels(rec: rr.RecordingStream, labels: list[tuple[np.ndarray, str, tuple[int, int, int]]],
                      radius: float) -> None:
-    """The planned paths' names, as labelled points spread along the paths (25 % to 75 % of the
+    """The planned paths' names, as labelled points spread along the paths (20 % to 60 % of the
     way, one fraction per label) so that labels of paths that run close do not pile up."""
     import rerun as rr
 
     if not labels:
         return
     n = len(labels)
-    fractions = [0.5] if n == 1 else list(np.linspace(0.25, 0.75, n))
+    fractions = [0.4] if n == 1 else list(np.linspace(0.2, 0.6, n))
     points = [point_along(line, f) for (line, _, _), f in zip(labels, fractions, strict=True)]
     rec.log("world/plan_labels", rr.Points3D(
         np.array(points), radii=radius, colors=[c for _, _, c in labels], labels=[t for _, t, _ in labels],
