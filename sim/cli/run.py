@@ -64,6 +64,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "(default; --no-replan drives the first plan blind)")
     parser.add_argument("--world-seed", type=int, default=None, metavar="N",
                         help="seed of the ground truth (default: the scenario file's, else the scenario's seed)")
+    from sim.recording.session import add_live_arguments
+
+    add_live_arguments(parser)  # --connect [ADDR], --serve-web
 
 
 def print_table(comparisons: list[Any], title: str, stream: Any) -> None:
@@ -153,7 +156,7 @@ def run(args: argparse.Namespace) -> int:
     from sim.physics.scene import check_model_matches, load_rover_spec
     from sim.recording.rrdfile import recording_path
     from sim.recording.runfiles import ensure_log_dir, run_stem
-    from sim.recording.session import RunRecording, check_rerun_enabled
+    from sim.recording.session import RunRecording, check_rerun_enabled, live_from_args
     from sim.world.truth import resolve_world
 
     algorithms = check_algorithms(args.algorithm or default_algorithms())
@@ -182,7 +185,9 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_log:
         check_rerun_enabled()  # RERUN=off would silently drop the recording: refuse it
     rrd = None if args.no_log else recording_path(log_dir, stem)
-    recording = RunRecording(rrd, scenario=scenario, algorithms=algorithms)
+    recording = RunRecording(rrd, scenario=scenario, algorithms=algorithms, live=live_from_args(args))
+    if recording.viewer_url is not None:
+        print(f"rover run: serving the run to a browser while it goes: open {recording.viewer_url}", file=sys.stderr)
     files = _RunFiles(scenario, json_path, rrd, command, recording, err)
     status = "failed"
     try:

@@ -32,15 +32,14 @@ from planner.grid import HEADINGS_RAD, cell_to_world
 from planner.objectives import path_moves
 from planner.rover import RoverParams
 from planner.scenarios import Scenario
+from sim import rover_model_path
 from sim.physics.rocks import add_contact_sensors, add_hidden_rocks, add_map_rocks, near_path
 
 if TYPE_CHECKING:
     from sim.world.truth import GroundTruth
 
-#: Default rover model file (``sim.MODELS_DIR / "rover.xml"``; spelled from ``__file__`` because the
-#: editable install makes ``sim`` a namespace package outside the repository root, where
-#: ``sim/__init__.py`` does not run).
-ROVER_XML = Path(__file__).resolve().parents[2] / "models" / "rover.xml"
+#: Default rover model file: ``models/rover.xml`` of the checkout, or the copy installed with the package.
+ROVER_XML = rover_model_path()
 #: Names the episode runner needs in a rover model.
 WHEELS = ("fl", "fr", "rl", "rr")
 REQUIRED_SENSORS = ("position", "orientation", "panel_normal", "velocity", "gyro",

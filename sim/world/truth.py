@@ -60,6 +60,7 @@ from planner.errors import InputError
 from planner.grid import cell_to_world, check_cell
 from planner.rover import RoverParams
 from planner.scenarios import Scenario
+from sim import rover_model_path
 from sim.world.fields import _height_at_many, dem_error_field, orbital_vertices, roughness_field, surface_height
 from sim.world.rocks import (
     DRIVABLE,
@@ -78,7 +79,7 @@ from sim.world.rocks import (
 )
 
 #: The rover model whose chassis clearance bounds the drivable step.
-ROVER_XML = Path(__file__).resolve().parents[2] / "models" / "rover.xml"
+ROVER_XML = rover_model_path()
 #: Positions tried for one rock before it is dropped.
 PLACEMENT_TRIES = 32
 MODELS = ("map", "rough")
