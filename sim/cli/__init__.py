@@ -2,14 +2,18 @@
 
 Each command module defines ``HELP`` (one line), ``add_arguments(parser)`` and
 ``run(args) -> int`` and imports anything heavy (MuJoCo, rerun) inside ``run``. Bad input
-(``InputError``) is one line on stderr and exit status 2; Ctrl-C is exit status 130.
+(``InputError``) is one line on stderr and exit status 2; Ctrl-C is one line and exit status 130,
+SIGTERM the same with 143 (:func:`sim.cli.common.sigterm_as_interrupt`). A full disk is bad input
+too (one line naming the folder, exit 2). No traceback reaches the user for any of these.
 """
 
 from __future__ import annotations
 
 import argparse
+import errno
 import importlib
 import logging
+import signal
 import sys
 from collections.abc import Sequence
 
@@ -53,14 +57,26 @@ def main(argv: Sequence[str] | None = None) -> int:
         level=logging.WARNING - 10 * min(args.verbose, 2),
         format="%(levelname)s %(name)s: %(message)s",
     )
+    from sim.cli.common import sigterm_as_interrupt, stopped_by
+
     try:
-        return int(args._run(args))
+        with sigterm_as_interrupt():
+            return int(args._run(args))
     except InputError as exc:
         print(f"rover {args.command}: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print(f"rover {args.command}: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        detail = "; ".join(str(a) for a in exc.args if str(a))
+        what = "interrupted" if stopped_by["signal"] == signal.SIGINT else "terminated (SIGTERM)"
+        detail = detail.replace("terminated (SIGTERM)", "").strip("; ")
+        print(f"rover {args.command}: {what}" + (f"; {detail}" if detail else ""), file=sys.stderr)
+        return 128 + int(stopped_by["signal"])
     except BrokenPipeError:
         return 0
+    except OSError as exc:
+        if exc.errno == errno.ENOSPC:  # a full disk under a writer that does not say which file
+            print(f"rover {args.command}: error: no space left on device"
+                  + (f" ({exc.filename})" if exc.filename else ""), file=sys.stderr)
+            return 2
+        raise
 

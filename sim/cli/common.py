@@ -71,6 +71,13 @@ def add_parallel_arguments(parser: argparse.ArgumentParser) -> None:
                         help="stop after S seconds, keeping the finished items (a rerun goes on)")
 
 
+def add_time_limit_argument(parser: argparse.ArgumentParser) -> None:
+    """``--time-limit S`` of ``rover plan`` and ``rover run``: a bound on each search."""
+    parser.add_argument("--time-limit", type=float, default=None, metavar="S",
+                        help="stop any search that runs longer than S seconds (it is reported as an "
+                        "error, exit 2; the other algorithms' results are kept)")
+
+
 def default_workers(workers: int | None) -> int:
     """``--workers`` or the CPU count."""
 
@@ -79,13 +86,18 @@ def default_workers(workers: int | None) -> int:
     return workers
 
 
+#: The signal that stopped the command (SIGINT unless :func:`sigterm_as_interrupt` saw a SIGTERM).
+stopped_by = {"signal": signal.SIGINT}
+
+
 @contextmanager
 def sigterm_as_interrupt() -> Iterator[None]:
-    """Treat SIGTERM like Ctrl-C while a sweep runs, so that its worker processes are stopped too
-    (finished items are on disk either way)."""
+    """Treat SIGTERM like Ctrl-C (``KeyboardInterrupt``: worker processes are stopped, files are
+    finished, the command exits ``128 + 15``). :func:`sim.cli.main` wraps every command in it."""
 
     def handler(signum: int, frame: Any) -> None:
-        raise KeyboardInterrupt
+        stopped_by["signal"] = signal.SIGTERM
+        raise KeyboardInterrupt("terminated (SIGTERM)")
 
     previous = signal.signal(signal.SIGTERM, handler)
     try:

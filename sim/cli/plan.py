@@ -22,9 +22,14 @@ from planner.errors import InputError
 from planner.mosearch import check_objectives
 from planner.objectives import path_objectives
 from planner.pareto import Judgement, judge_results
-from planner.plan import ALGORITHMS, PlanResult, SearchProblem, check_algorithms, plan_all, prepare
+from planner.plan import ALGORITHMS, PlanResult, SearchProblem, check_algorithms, prepare
 from planner.scenarios import Scenario
-from sim.cli.common import add_scenario_arguments, exit_status, scenario_from_args
+from sim.cli.common import (
+    add_scenario_arguments,
+    add_time_limit_argument,
+    exit_status,
+    scenario_from_args,
+)
 
 HELP = "plan paths on a scenario (no simulation)"
 DEFAULT_ALGORITHMS = ("astar", "astar-norm", "astar-po")
@@ -46,15 +51,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "a factor 1+E); default exact")
     parser.add_argument("--plot", type=Path, default=None, metavar="FILE.png",
                         help="draw the front in objective space and the paths on the map")
+    add_time_limit_argument(parser)
 
 
 def plan_document(scenario: Scenario, results: list[PlanResult],
-                  judgements: dict[str, Judgement] | None = None) -> dict[str, Any]:
+                  judgements: dict[str, Judgement] | None = None, complete: bool = True) -> dict[str, Any]:
     """The ``rover.plan/1`` JSON document.
 
     With ``judgements`` (from :func:`planner.pareto.judge_results`), each judged single-path
     result gains ``dominated_by`` (front path indices, empty when on the front) and ``pareto``
-    (the whole judgement, objectives keyed by name).
+    (the whole judgement, objectives keyed by name). An interrupted run (``complete=False``) has
+    the finished searches only and ``"complete": false``.
     """
     rows, cols = scenario.costmap.shape
     out = []
@@ -66,7 +73,7 @@ def plan_document(scenario: Scenario, results: list[PlanResult],
             d["dominated_by"] = list(j.dominated_by)
             d["pareto"] = j.to_dict(front_names)
         out.append(d)
-    return {
+    doc = {
         "schema": "rover.plan/1",
         "scenario": scenario.name,
         "grid": {"rows": rows, "cols": cols, "cell_size_m": scenario.costmap.cell_size_m},
@@ -74,6 +81,9 @@ def plan_document(scenario: Scenario, results: list[PlanResult],
         "goal": list(scenario.goal),
         "results": out,
     }
+    if not complete:
+        doc["complete"] = False
+    return doc
 
 
 def _fmt(v: float | None, nd: int = 2) -> str:
@@ -144,7 +154,8 @@ def pareto_options(args: argparse.Namespace, algorithms: list[str], problem: Sea
         if args.objectives is not None and args.plot is None:
             raise InputError("--objectives applies to the pareto algorithm and --plot (add --algorithm pareto)")
         return {}
-    names = check_objectives(args.objectives or ",".join(DEFAULT_OBJECTIVES), problem.tables)
+    names = check_objectives(",".join(DEFAULT_OBJECTIVES) if args.objectives is None else args.objectives,
+                             problem.tables)
     return {"objectives": names, "epsilon": args.epsilon}
 
 
@@ -158,7 +169,8 @@ def write_plot(path: Path, problem: SearchProblem, results: list[PlanResult], ob
         vectors = np.array(front.extra["front_objectives"], dtype=float).reshape(-1, len(names))
         front_paths = [np.array(p.cells) for p in front.paths]
     else:
-        names = check_objectives(objectives or ",".join(DEFAULT_OBJECTIVES), problem.tables)
+        names = check_objectives(",".join(DEFAULT_OBJECTIVES) if objectives is None else objectives,
+                                 problem.tables)
         vectors, front_paths = np.zeros((0, len(names))), []
     singles = {}
     for r in results:
@@ -169,8 +181,28 @@ def write_plot(path: Path, problem: SearchProblem, results: list[PlanResult], ob
     plot_front(path, problem.scenario, names, vectors, front_paths, singles)
 
 
+def _print_results(args: argparse.Namespace, scenario: Scenario, results: list[PlanResult],
+                   judgements: dict[str, Judgement], complete: bool = True) -> None:
+    if args.json:
+        json.dump(plan_document(scenario, results, judgements, complete), sys.stdout, allow_nan=False)
+        sys.stdout.write("\n")
+        sys.stdout.flush()
+    else:
+        print_table(scenario, results)
+        if judgements:
+            print_judgements(results, judgements)
+
+
 def run(args: argparse.Namespace) -> int:
-    """Run ``rover plan``; exit 0 when every algorithm found a path, 1 when the goal is unreachable."""
+    """Run ``rover plan``; exit 0 when every algorithm found a path, 1 when the goal is unreachable.
+
+    Each search runs in a child process (:func:`sim.experiments.workers.guarded_plan_all`): Ctrl-C
+    or SIGTERM prints the finished searches and exits 130; ``--time-limit S`` stops a search after
+    S seconds (one line, exit 2, the other searches kept).
+    """
+    from sim.experiments.workers import SearchInterrupted, check_time_limit, guarded_plan_all
+
+    check_time_limit(args.time_limit)
     algorithms = check_algorithms(args.algorithm or list(DEFAULT_ALGORITHMS))
     scenario = scenario_from_args(args)
     problem = prepare(scenario, args.corner_cutting)
@@ -180,16 +212,14 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"cannot write the plot {args.plot}: it is a folder, give a .png file name")
         if not args.plot.parent.is_dir():
             raise InputError(f"cannot write the plot {args.plot}: folder {args.plot.parent} does not exist")
-    results = plan_all(problem, algorithms, options)
+    try:
+        results = guarded_plan_all(problem, algorithms, options, args.time_limit)
+    except SearchInterrupted as exc:
+        if exc.results:
+            _print_results(args, scenario, exc.results, {}, complete=False)
+        raise KeyboardInterrupt(f"finished: {', '.join(r.algorithm for r in exc.results) or 'none'}") from None
     judgements = judge_results(problem, results)
-    if args.json:
-        json.dump(plan_document(scenario, results, judgements), sys.stdout, allow_nan=False)
-        sys.stdout.write("\n")
-        sys.stdout.flush()
-    else:
-        print_table(scenario, results)
-        if judgements:
-            print_judgements(results, judgements)
+    _print_results(args, scenario, results, judgements)
     if args.plot is not None:  # after the results are out: a failing plot loses nothing
         write_plot(args.plot, problem, results, args.objectives)
     return exit_status("plan", scenario, results)

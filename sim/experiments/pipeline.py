@@ -26,7 +26,7 @@ from planner.pareto import Judgement, judge_results
 from planner.plan import PlanResult, SearchProblem, check_algorithms, plan_all, prepare
 from planner.scenarios import Scenario
 from sim.experiments.compare import Comparison
-from sim.experiments.workers import EpisodePool
+from sim.experiments.workers import EpisodePool, guarded_plan_all
 from sim.physics.episode import EpisodeConfig
 from sim.physics.trace import EpisodeTrace
 
@@ -55,6 +55,12 @@ class RunConfig:
         Rover MJCF model (``None``: ``models/rover.xml``).
     jobs
         Episodes simulated in parallel (worker processes when above 1).
+    guard_searches
+        Run each search in a child process (:func:`sim.experiments.workers.guarded_plan_all`):
+        Ctrl-C is answered at once, with the finished searches kept.
+    search_time_limit_s
+        Stop a search after this many seconds (implies ``guard_searches``): a result without
+        paths whose ``extra["error"]`` says so.
     """
 
     algorithms: tuple[str, ...]
@@ -66,6 +72,8 @@ class RunConfig:
     episode: EpisodeConfig | None = None
     model_path: Path | None = None
     jobs: int = 1
+    guard_searches: bool = False
+    search_time_limit_s: float | None = None
 
     def __post_init__(self) -> None:
         from planner.errors import InputError
@@ -137,7 +145,11 @@ def run_pipeline(scenario: Scenario, config: RunConfig, observer: RunObserver | 
     observer = observer or RunObserver()
     algorithms = check_algorithms(list(config.algorithms))
     problem = prepare(scenario, config.corner_cutting)
-    results = plan_all(problem, algorithms, {k: dict(v) for k, v in config.options.items()})
+    options = {k: dict(v) for k, v in config.options.items()}
+    if config.guard_searches or config.search_time_limit_s is not None:
+        results = guarded_plan_all(problem, algorithms, options, config.search_time_limit_s)
+    else:
+        results = plan_all(problem, algorithms, options)
     judgements = judge_results(problem, results) if config.judge else {}
     observer.planned(problem, results)
     comparisons: list[Comparison] = []

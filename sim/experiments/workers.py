@@ -1,15 +1,84 @@
-"""Worker processes: the one start-up rule (Ctrl-C is the parent's) and the episode pool of a run."""
+"""Worker processes: the start-up rules (Ctrl-C is the parent's, a worker dies with its parent), the
+episode pool of a run, and searches guarded in a child process (Ctrl-C and a time limit).
+
+Why a child process for a search
+--------------------------------
+The search kernels are numba ``nopython`` code that holds the GIL and never returns to the
+interpreter until it is done, so a Python signal handler (Ctrl-C, SIGTERM) cannot run and a
+watchdog thread cannot run either. :func:`guarded_plan_all` therefore runs each algorithm's
+search in a child made with ``fork`` (the prepared problem, the imported modules and the loaded
+numba code are inherited; nothing is pickled on the way in) while the parent waits on a pipe in
+slices of :data:`POLL_S` seconds. The parent stays responsive:
+
+* Ctrl-C / SIGTERM in the parent: the child is killed (SIGKILL), and :class:`SearchInterrupted`
+  (a ``KeyboardInterrupt``) carries the results of the algorithms that had finished;
+* ``time_limit_s``: the child is killed at the limit and the search becomes a result without paths
+  whose ``extra["error"]`` says so (as a search stopped at its memory bound does in
+  :func:`planner.plan.plan_all`): the command line prints it in one line and exits 2.
+
+The child ignores SIGINT (a terminal's Ctrl-C goes to the whole process group; the parent decides),
+keeps SIGTERM's default action, and is killed by the kernel if the parent dies
+(``PR_SET_PDEATHSIG``). SIGINT is blocked in the parent around ``fork`` so that it cannot reach
+the child before it ignores it (no traceback, ever). The cost is one ``fork`` per search (a few
+milliseconds); on platforms without ``fork`` the searches run in this process, unguarded.
+"""
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import ctypes.util
 import multiprocessing
+import os
+import pickle
+import select
 import signal
+import sys
+import time
+from collections.abc import Iterator
 from typing import Any
+
+#: Seconds between two looks at a running search (Ctrl-C is answered within this time).
+POLL_S = 0.05
+
+_PR_SET_PDEATHSIG = 1
+
+
+def die_with_parent() -> None:
+    """Ask Linux to kill this process when its parent dies (``prctl(PR_SET_PDEATHSIG, SIGKILL)``);
+    exit at once if the parent is already gone. A no-op elsewhere."""
+    if not sys.platform.startswith("linux"):
+        return
+    parent = os.getppid()
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    except (OSError, AttributeError):
+        return
+    if os.getppid() != parent or parent == 1:  # the parent died before prctl took effect
+        os._exit(1)
 
 
 def ignore_sigint() -> None:
-    """Worker initializer: Ctrl-C goes to the parent, which stops the workers."""
+    """Worker initializer: Ctrl-C goes to the parent, which stops the workers; the worker dies
+    with its parent (even a SIGKILLed one)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    die_with_parent()
+
+
+@contextlib.contextmanager
+def sigint_blocked() -> Iterator[None]:
+    """Block SIGINT in this thread while worker processes are started: a child (forked, or spawned:
+    the mask survives ``exec``) starts with SIGINT blocked, so a Ctrl-C during its start-up cannot
+    print a ``KeyboardInterrupt`` traceback; the parent gets a pending SIGINT when this ends."""
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 def _episode_job(job: tuple[Any, ...]) -> Any:
@@ -32,8 +101,10 @@ class EpisodePool:
     def __init__(self, jobs: int) -> None:
         self._jobs: dict[Any, tuple[Any, ...]] = {}
         self._async: dict[Any, Any] = {}
-        self._pool = (multiprocessing.get_context("spawn").Pool(jobs, initializer=ignore_sigint)
-                      if jobs > 1 else None)
+        self._pool = None
+        if jobs > 1:
+            with sigint_blocked():
+                self._pool = multiprocessing.get_context("spawn").Pool(jobs, initializer=ignore_sigint)
 
     def submit(self, key: Any, job: tuple[Any, ...]) -> None:
         """Queue the episode ``job`` (scenario, cells, algorithm, path index, config, model) under ``key``;
@@ -57,9 +128,149 @@ class EpisodePool:
         """Stop the workers (``terminate``: without waiting for running episodes)."""
         if self._pool is None:
             return
+        pool, self._pool = self._pool, None
         if terminate:
-            self._pool.terminate()
+            pool.terminate()
         else:
-            self._pool.close()
-        self._pool.join()
-        self._pool = None
+            pool.close()
+        pool.join()
+
+
+# ------------------------------------------------------------------------------ guarded searches
+
+
+class SearchInterrupted(KeyboardInterrupt):
+    """Ctrl-C (or SIGTERM) during :func:`guarded_plan_all`; ``results`` are the finished searches."""
+
+    def __init__(self, results: list[Any]) -> None:
+        super().__init__()
+        self.results = results
+
+
+def time_limit_message(limit_s: float) -> str:
+    """``extra["error"]`` of a search stopped at its time limit."""
+    return f"stopped at the time limit of {limit_s:g} s (--time-limit); no path"
+
+
+def check_time_limit(limit_s: float | None) -> float | None:
+    """``--time-limit`` validated (a positive finite number of seconds, or ``None``)."""
+    import math
+
+    from planner.errors import InputError
+
+    if limit_s is not None and not (math.isfinite(limit_s) and limit_s > 0):
+        raise InputError(f"--time-limit must be a positive number of seconds, got {limit_s:g}")
+    return limit_s
+
+
+def _child(problem: Any, algorithm: str, options: dict[str, Any], wfd: int) -> None:
+    """The forked child: one search, its pickled outcome written to ``wfd``; never returns."""
+    status = 0
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        die_with_parent()
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+        from planner.plan import plan_all
+
+        try:
+            payload: tuple[str, Any] = ("ok", plan_all(problem, [algorithm], {algorithm: options})[0])
+        except BaseException as exc:  # noqa: BLE001 - handed to the parent, which raises it
+            payload = ("raise", exc)
+        try:
+            data = pickle.dumps(payload, protocol=pickle.HIGHEST_PROTOCOL)
+        except Exception:  # noqa: BLE001 - an unpicklable exception: its text
+            data = pickle.dumps(("raise", RuntimeError(f"{type(payload[1]).__name__}: {payload[1]}")))
+        view = memoryview(data)
+        while view:
+            view = view[os.write(wfd, view):]
+    except BaseException:  # noqa: BLE001 - the parent reports a child that wrote nothing
+        status = 1
+    finally:
+        os._exit(status)
+
+
+def _kill(pid: int) -> None:
+    with contextlib.suppress(ProcessLookupError):
+        os.kill(pid, signal.SIGKILL)
+    with contextlib.suppress(ChildProcessError):
+        os.waitpid(pid, 0)
+
+
+def _search_in_child(problem: Any, algorithm: str, options: dict[str, Any], limit_s: float | None) -> Any:
+    """One search in a forked child; its :class:`PlanResult`, or ``None`` at the time limit."""
+    rfd, wfd = os.pipe()
+    with sigint_blocked():
+        pid = os.fork()
+        if pid == 0:  # pragma: no cover - the child
+            os.close(rfd)
+            _child(problem, algorithm, options, wfd)
+    os.close(wfd)
+    chunks: list[bytes] = []
+    t0 = time.monotonic()
+    try:
+        while True:
+            wait = POLL_S if limit_s is None else max(0.0, min(POLL_S, t0 + limit_s - time.monotonic()))
+            ready, _, _ = select.select([rfd], [], [], wait)
+            if ready:
+                chunk = os.read(rfd, 1 << 20)
+                if not chunk:
+                    break
+                chunks.append(chunk)
+            elif limit_s is not None and time.monotonic() - t0 >= limit_s:
+                _kill(pid)
+                return None
+    except BaseException:
+        _kill(pid)
+        raise
+    finally:
+        os.close(rfd)
+    _, status = os.waitpid(pid, 0)
+    if not chunks:
+        code = os.waitstatus_to_exitcode(status)
+        raise RuntimeError(f"the {algorithm} search process ended without a result (exit status {code})")
+    kind, value = pickle.loads(b"".join(chunks))
+    if kind == "raise":
+        raise value
+    return value
+
+
+def guarded_plan_all(problem: Any, algorithms: list[str], options: dict[str, dict[str, Any]] | None = None,
+                     time_limit_s: float | None = None) -> list[Any]:
+    """:func:`planner.plan.plan_all`, each search in a child process; see the module docstring.
+
+    Parameters
+    ----------
+    problem
+        The prepared :class:`planner.plan.SearchProblem`.
+    algorithms
+        Command-line names, in order.
+    options
+        Search options per algorithm.
+    time_limit_s
+        Wall-clock seconds per search (``None``: no limit).
+
+    Raises
+    ------
+    SearchInterrupted
+        On Ctrl-C or SIGTERM (as ``KeyboardInterrupt``), with the finished results.
+    planner.errors.InputError
+        Whatever a search raises is raised here.
+    """
+    from planner.plan import PlanResult, plan_all
+
+    options = options or {}
+    check_time_limit(time_limit_s)
+    if not hasattr(os, "fork"):
+        return plan_all(problem, algorithms, options)
+    results: list[Any] = []
+    for a in algorithms:
+        t0 = time.monotonic()
+        try:
+            result = _search_in_child(problem, a, dict(options.get(a, {})), time_limit_s)
+        except KeyboardInterrupt:
+            raise SearchInterrupted(results) from None
+        if result is None:
+            result = PlanResult(a, False, 0, time.monotonic() - t0, (), {"error": time_limit_message(time_limit_s)})
+        results.append(result)
+    return results
