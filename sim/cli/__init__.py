@@ -13,11 +13,15 @@ import argparse
 import errno
 import importlib
 import logging
+import os
 import signal
 import sys
 from collections.abc import Sequence
 
 from planner.errors import InputError
+
+#: ``RUST_LOG`` when unset: rerun's warnings, without the file writer's own report of a failed write.
+RUST_LOG_DEFAULT = "warn,re_log_encoding::rrd=off,re_sdk::recording_stream=off"
 
 #: Sub-commands in the order ``rover --help`` lists them.
 COMMANDS = ("plan", "run", "calibrate", "view", "reproduce", "sweep")
@@ -58,6 +62,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         format="%(levelname)s %(name)s: %(message)s",
     )
     from sim.cli.common import sigterm_as_interrupt, stopped_by
+
+    # rerun's file writer logs a full disk itself (three lines) before RunRecording.close turns it
+    # into one InputError line; keep those writer logs out unless the user set RUST_LOG
+    os.environ.setdefault("RUST_LOG", RUST_LOG_DEFAULT)
 
     try:
         with sigterm_as_interrupt():

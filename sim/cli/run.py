@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from planner.plan import ALGORITHMS, check_algorithms
-from sim.cli.common import add_scenario_arguments, exit_status, scenario_from_args
+from sim.cli.common import add_scenario_arguments, add_time_limit_argument, exit_status, scenario_from_args
 from sim.experiments.pipeline import RunObserver
 
 HELP = "plan, simulate every path in MuJoCo and compare planned with simulated costs"
@@ -56,6 +56,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="episodes simulated in parallel (default: min(2, CPU count))")
     parser.add_argument("--all-rocks", action="store_true",
                         help="build every rock, not only those within 3 cells of the path")
+    add_time_limit_argument(parser)
+
+
+def check_model_file(path: Path | None) -> None:
+    """``--model`` names a readable file (checked before MuJoCo opens it: MuJoCo would leave a
+    ``MUJOCO_LOG.TXT`` in the working folder)."""
+    from planner.errors import InputError
+
+    if path is None:
+        return
+    if not path.exists():
+        raise InputError(f"model file {path} does not exist")
+    if not path.is_file():
+        raise InputError(f"model file {path} is not a file")
+    if not os.access(path, os.R_OK):
+        raise InputError(f"model file {path} is not readable")
 
 
 def print_table(comparisons: list[Any], title: str, stream: Any) -> None:
@@ -117,6 +133,17 @@ class _RunFiles(RunObserver):
         self.recording.log_episode(index, comparison.trace)
         self.write(False)
 
+    def write_failed(self) -> None:
+        """After a failure: the JSON with what was done (``complete: false``), or none at all when it
+        cannot be written (the claimed empty file is removed)."""
+        from planner.errors import InputError
+
+        try:
+            self.write(False)
+        except InputError:
+            if self.json_path.is_file() and self.json_path.stat().st_size == 0:
+                self.json_path.unlink(missing_ok=True)
+
     def stop_status(self) -> None:
         if self._status is not None:
             self._status.stop()
@@ -133,27 +160,32 @@ def run(args: argparse.Namespace) -> int:
     from sim import default_log_dir
     from sim.experiments.compare import summary_markdown
     from sim.experiments.pipeline import RunConfig, run_pipeline
+    from sim.experiments.workers import SearchInterrupted, check_time_limit
     from sim.physics.calibrate import FITTED
     from sim.physics.episode import EpisodeConfig
     from sim.physics.scene import check_model_matches, load_rover_spec
     from sim.recording.rrdfile import recording_path
-    from sim.recording.runfiles import ensure_log_dir, run_stem
+    from sim.recording.runfiles import claim_run_stem, ensure_log_dir
     from sim.recording.session import RunRecording, check_rerun_enabled
 
     algorithms = check_algorithms(args.algorithm or default_algorithms())
     jobs = args.jobs if args.jobs is not None else min(2, os.cpu_count() or 1)
     config = RunConfig(tuple(algorithms), corner_cutting=args.corner_cutting, judge=False,
                        max_paths=args.max_paths, jobs=jobs, model_path=args.model,
-                       episode=EpisodeConfig(rock_margin_cells=None if args.all_rocks else 3))
+                       episode=EpisodeConfig(rock_margin_cells=None if args.all_rocks else 3),
+                       guard_searches=True, search_time_limit_s=check_time_limit(args.time_limit))
     scenario = scenario_from_args(args)
     if args.default_calibration:  # scenarios load the fit at their gravity; this undoes it
         top = RoverParams.default()
         rover = RoverParams.from_mapping({k: getattr(top, k) for k in FITTED}, base=scenario.rover)
         scenario = dataclasses.replace(scenario, rover=rover)
     # a bad model, or one that does not weigh what the planner assumes, is bad input, before any work
+    check_model_file(args.model)
     check_model_matches(load_rover_spec(args.model), scenario.rover, args.model)
+    if not args.no_log:
+        check_rerun_enabled()  # RERUN=off would silently drop the recording: refuse it (before any folder)
     log_dir = ensure_log_dir(args.log_dir if args.log_dir is not None else default_log_dir())
-    stem = run_stem(args.scenario, scenario.seed)
+    stem = claim_run_stem(log_dir, args.scenario, scenario.seed)  # <stem>.json created exclusively
     json_path = log_dir / f"{stem}.json"
     command = "rover run " + shlex.join(sys.argv[2:]) if sys.argv[1:2] == ["run"] else None
     err = Console(stderr=True)
@@ -161,10 +193,12 @@ def run(args: argparse.Namespace) -> int:
 
     # The recording receives the plans, each finished EpisodeTrace and the summary, and is
     # closed with the run's status (also on Ctrl-C and on failure) so the .rrd is always complete.
-    if not args.no_log:
-        check_rerun_enabled()  # RERUN=off would silently drop the recording: refuse it
     rrd = None if args.no_log else recording_path(log_dir, stem)
-    recording = RunRecording(rrd, scenario=scenario, algorithms=algorithms)
+    try:
+        recording = RunRecording(rrd, scenario=scenario, algorithms=algorithms)
+    except BaseException:
+        json_path.unlink(missing_ok=True)  # the claimed, still empty .json
+        raise
     files = _RunFiles(scenario, json_path, rrd, command, recording, err)
     status = "failed"
     try:
@@ -172,12 +206,18 @@ def run(args: argparse.Namespace) -> int:
         recording.log_summary(summary_markdown(scenario, files.comparisons))
         doc = files.write(True)
         status = "complete"
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         files.stop_status()
+        if isinstance(exc, SearchInterrupted) and exc.results:  # the searches that finished are kept
+            files.planned(None, exc.results)
         files.write(False)
         status = "interrupted"
         kept = f"{json_path}" + ("" if rrd is None else f" and {rrd}")
-        print(f"rover run: interrupted after {len(files.comparisons)} episode(s); kept {kept}", file=sys.stderr)
+        raise KeyboardInterrupt(*exc.args, f"{len(files.plans)} plan(s) and {len(files.comparisons)} "
+                                f"episode(s) kept in {kept}") from None
+    except BaseException:
+        files.stop_status()
+        files.write_failed()
         raise
     finally:
         files.stop_status()

@@ -215,8 +215,9 @@ class RunRecording:
         """Flush and disconnect: the file gets its footer and is complete.
 
         Idempotent, and safe to call from ``finally`` after an exception or a Ctrl-C; a second
-        Ctrl-C while the file is being finished is ignored (in the main thread) so that the
-        footer is always written.
+        Ctrl-C or a SIGTERM while the file is being finished is ignored (in the main thread) so
+        that the footer is always written. A writer that failed (a full disk) is a one-line
+        ``InputError``.
 
         Parameters
         ----------
@@ -229,18 +230,32 @@ class RunRecording:
             return
         self._rec = None
         in_main = threading.current_thread() is threading.main_thread()
-        previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if in_main else None
+        ignored = (signal.SIGINT, signal.SIGTERM) if in_main else ()
+        previous = {sig: signal.signal(sig, signal.SIG_IGN) for sig in ignored}
         try:
             try:
                 import rerun as rr
 
                 rec.send_property("status", rr.AnyValues(status=status))
             finally:
-                rec.flush()
-                rec.disconnect()
+                try:
+                    rec.flush()
+                finally:
+                    rec.disconnect()
+        except RuntimeError as exc:  # the file writer stopped (a full disk): one line, no traceback
+            raise self._write_failure(exc) from None
         finally:
-            if previous is not None:
-                signal.signal(signal.SIGINT, previous)
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
+
+    def _write_failure(self, exc: BaseException) -> InputError:
+        from sim.recording.runfiles import disk_full
+
+        assert self._path is not None
+        if disk_full(self._path.parent):
+            return InputError(f"no space left on {self._path.parent} (writing {self._path.name}: "
+                              "the recording is incomplete)")
+        return InputError(f"recording {self._path} could not be finished: {exc}")
 
     # -- helpers --------------------------------------------------------------------------
 
