@@ -38,6 +38,8 @@ import time
 from collections.abc import Iterator
 from typing import Any
 
+import numpy as np
+
 #: Seconds between two looks at a running search (Ctrl-C is answered within this time).
 POLL_S = 0.05
 
@@ -235,6 +237,34 @@ def _search_in_child(problem: Any, algorithm: str, options: dict[str, Any], limi
     return value
 
 
+_warm: set[tuple[str, str]] = set()
+
+
+def warm_up(problem: Any, algorithm: str, options: dict[str, Any]) -> None:
+    """Run ``algorithm`` once in this process on a free 6 x 6 crop of ``problem`` (same array types,
+    same options), so that its compiled code is loaded before a child is forked. Best effort: a
+    failure here only means the child loads the code itself."""
+    import dataclasses
+
+    from planner.costmap import Costmap
+    from planner.plan import plan_all, prepare
+
+    key = (algorithm, repr(sorted(options.items())))
+    if key in _warm:
+        return
+    _warm.add(key)
+    sc = problem.scenario
+    cm = sc.costmap
+    k = min(6, *cm.obstacle.shape)
+    try:
+        small = Costmap(cm.cell_size_m, np.zeros_like(cm.obstacle[:k, :k]),
+                        np.ascontiguousarray(cm.elevation_m[:k, :k]), cm.max_slope_deg)
+        tiny = dataclasses.replace(sc, costmap=small, start=(0, 0), goal=(k - 1, k - 1))
+        plan_all(prepare(tiny, problem.corner_cutting), [algorithm], {algorithm: options})
+    except Exception:  # noqa: BLE001, S110 - best effort (the real search reports real problems)
+        pass
+
+
 def guarded_plan_all(problem: Any, algorithms: list[str], options: dict[str, dict[str, Any]] | None = None,
                      time_limit_s: float | None = None) -> list[Any]:
     """:func:`planner.plan.plan_all`, each search in a child process; see the module docstring.
@@ -267,6 +297,8 @@ def guarded_plan_all(problem: Any, algorithms: list[str], options: dict[str, dic
     for a in algorithms:
         t0 = time.monotonic()
         try:
+            warm_up(problem, a, dict(options.get(a, {})))
+            t0 = time.monotonic()
             result = _search_in_child(problem, a, dict(options.get(a, {})), time_limit_s)
         except KeyboardInterrupt:
             raise SearchInterrupted(results) from None
