@@ -77,7 +77,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         detail = "; ".join(str(a) for a in exc.args if str(a))
         what = "interrupted" if stopped_by["signal"] == signal.SIGINT else "terminated (SIGTERM)"
         detail = detail.replace("terminated (SIGTERM)", "").strip("; ")
-        print(f"rover {args.command}: {what}" + (f"; {detail}" if detail else ""), file=sys.stderr)
+        sep = " " if detail.startswith("after ") else "; "
+        print(f"rover {args.command}: {what}" + (f"{sep}{detail}" if detail else ""), file=sys.stderr)
         return 128 + int(stopped_by["signal"])
     except BrokenPipeError:
         return 0

@@ -213,8 +213,8 @@ def run(args: argparse.Namespace) -> int:
         files.write(False)
         status = "interrupted"
         kept = f"{json_path}" + ("" if rrd is None else f" and {rrd}")
-        raise KeyboardInterrupt(*exc.args, f"{len(files.plans)} plan(s) and {len(files.comparisons)} "
-                                f"episode(s) kept in {kept}") from None
+        raise KeyboardInterrupt(*exc.args, f"after {len(files.comparisons)} episode(s); kept {kept} "
+                                f"({len(files.plans)} search result(s))") from None
     except BaseException:
         files.stop_status()
         files.write_failed()

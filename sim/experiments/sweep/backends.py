@@ -1,4 +1,13 @@
-"""Where a sweep's items run: this process, local worker processes, or Ray; and the resumable loop."""
+"""Where a sweep's items run: this process, local worker processes, or Ray; and the resumable loop.
+
+Local workers are started once per sweep, after this process has imported and warmed up what an
+item needs (:func:`_warm_parent`: the planner modules, the numba code of every algorithm, MuJoCo
+when simulating), by ``fork`` where there is one: they start warm in milliseconds instead of
+re-importing everything (``spawn``: about 2.5 s each). They ignore Ctrl-C (the parent stops them),
+are killed by the kernel when the parent dies, even by SIGKILL (``PR_SET_PDEATHSIG``), and there are
+never more of them than items. The results file is locked (``flock``) while a sweep uses it: a
+second sweep into the same ``--out`` is refused instead of computing every item twice.
+"""
 
 from __future__ import annotations
 
@@ -22,8 +31,8 @@ from sim.experiments.sweep.spec import (
     natural_key,
     pareto_available,
 )
-from sim.experiments.sweep.store import Row, SweepOutcome, load_results, results_path, run_item
-from sim.experiments.workers import ignore_sigint
+from sim.experiments.sweep.store import Row, SweepOutcome, read_results, results_path, run_item
+from sim.experiments.workers import ignore_sigint, sigint_blocked, warm_up
 
 # ------------------------------------------------------------------------------------- backends
 
@@ -41,14 +50,37 @@ def _work(item: Item, config: SweepConfig) -> dict[str, Any]:
     return run_item(item, config)
 
 
+def _warm_parent(items: list[Item], config: SweepConfig) -> None:
+    """Import and warm up, in this process, what :func:`run_item` needs, so that forked workers
+    inherit it: every algorithm runs once on a tiny crop of the first item's problem."""
+    import sim.experiments.pipeline  # noqa: F401 - imported for the forked workers
+    from planner.plan import prepare, resolve
+
+    scenario = items[0].load()
+    problem = prepare(scenario, config.corner_cutting)
+    pareto = {"objectives": config.pareto_objectives(scenario.solar_criterion), "epsilon": config.epsilon}
+    for a in config.algorithms:
+        if a == "pareto" and not pareto_available():
+            continue
+        resolve(a)
+        warm_up(problem, a, pareto if a == "pareto" else {})
+    if config.simulate:
+        import sim.physics.episode  # noqa: F401
+
+
 def _run_local(items: list[Item], config: SweepConfig, workers: int) -> Iterator[dict[str, Any]]:
-    if workers == 1:
+    workers = min(workers, len(items))
+    if workers <= 1:
         for it in items:
             yield run_item(it, config)
         return
-    ex = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-                             initializer=ignore_sigint)
-    pending = {ex.submit(_work, it, config) for it in items}
+    fork = "fork" in multiprocessing.get_all_start_methods()
+    if fork:
+        _warm_parent(items, config)
+    with sigint_blocked():  # workers start with SIGINT blocked: no traceback from a Ctrl-C at start-up
+        ex = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context(
+            "fork" if fork else "spawn"), initializer=ignore_sigint)
+        pending = {ex.submit(_work, it, config) for it in items}
     try:
         while pending:
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
@@ -81,7 +113,7 @@ def _run_ray(items: list[Item], config: SweepConfig, workers: int, address: str 
             if address:
                 ray.init(address=address, log_to_driver=False)
             else:
-                ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+                ray.init(num_cpus=min(workers, len(items)), include_dashboard=False, log_to_driver=False)
         except ConnectionError as exc:
             raise InputError(f"cannot connect to the Ray cluster at {address}: {exc}") from None
         started = True
@@ -136,7 +168,7 @@ def run_sweep(
     -------
     SweepOutcome
     """
-    from sim.recording.runfiles import ensure_log_dir
+    from sim.recording.runfiles import ensure_log_dir, write_error
 
     if backend not in BACKENDS:
         raise InputError(f"unknown backend {backend!r} (choose from {', '.join(BACKENDS)})")
@@ -148,14 +180,44 @@ def run_sweep(
         _require_ray()
     out = ensure_log_dir(Path(out_dir))
     path = results_path(out, spec.config)
+    try:
+        fh = path.open("a+", encoding="utf-8")
+    except OSError as exc:
+        raise write_error(path, exc) from None
+    with fh:
+        _lock(fh, path)
+        return _sweep(spec, path, fh, workers, backend, address, progress, time_limit_s)
+
+
+def _lock(fh: Any, path: Path) -> None:
+    """Hold an exclusive ``flock`` on the results file (released when it is closed)."""
+    try:
+        import fcntl
+    except ImportError:  # not POSIX: no lock
+        return
+    try:
+        fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        raise InputError(f"another sweep is writing {path}: wait for it to finish, or give another --out") from None
+    except OSError:  # a file system without locks
+        return
+
+
+def _sweep(spec: SweepSpec, path: Path, fh: Any, workers: int, backend: str, address: str | None,
+           progress: Callable[[int, int, str | None], None] | None, time_limit_s: float | None) -> SweepOutcome:
+    from sim.recording.runfiles import write_error
+
     fp = spec.config.fingerprint()
     wanted = {it.id for it in spec.items}
-    done = {k: v for k, v in load_results(path, spec.config).items() if k in wanted}
+    loaded, damaged = read_results(path, spec.config)
+    done = {k: v for k, v in loaded.items() if k in wanted}
     reused = len(done)
     todo = sorted((it for it in spec.items if it.id not in done), key=_schedule_key)
     total = len(spec.items)
     notes = [] if "pareto" not in spec.config.algorithms or pareto_available() else \
         ["pareto skipped: planner.mosearch is not installed"]
+    if damaged:
+        notes.append(f"skipped {damaged} damaged line(s) of {path}; items without a valid record are computed again")
     if progress:
         progress(len(done), total, None)
     t_start = time.monotonic()
@@ -164,24 +226,24 @@ def run_sweep(
         runner = (_run_local(todo, spec.config, int(workers)) if backend == "local"
                   else _run_ray(todo, spec.config, int(workers), address))
         try:
-            with path.open("a+") as fh:
-                fh.seek(0, os.SEEK_END)
-                if fh.tell() > 0:
-                    fh.seek(fh.tell() - 1)
-                    if fh.read(1) != "\n":  # a killed run left half a line
+            fh.seek(0, os.SEEK_END)
+            if fh.tell() > 0:
+                with path.open("rb") as last:
+                    last.seek(-1, os.SEEK_END)
+                    if last.read(1) != b"\n":  # a killed run left half a line
                         fh.write("\n")
-                for rec in runner:
-                    fh.write(json.dumps({"fingerprint": fp, **rec}, allow_nan=False) + "\n")
-                    fh.flush()
-                    os.fsync(fh.fileno())
-                    done[rec["id"]] = rec
-                    computed += 1
-                    if progress:
-                        progress(len(done), total, rec["id"])
-                    if time_limit_s is not None and time.monotonic() - t_start > time_limit_s:
-                        break
+            for rec in runner:
+                fh.write(json.dumps({"fingerprint": fp, **rec}, allow_nan=False) + "\n")
+                fh.flush()
+                os.fsync(fh.fileno())
+                done[rec["id"]] = rec
+                computed += 1
+                if progress:
+                    progress(len(done), total, rec["id"])
+                if time_limit_s is not None and time.monotonic() - t_start > time_limit_s:
+                    break
         except OSError as exc:
-            raise InputError(f"results file {path} cannot be written: {exc.strerror}") from None
+            raise write_error(path, exc) from None
         finally:
             close = getattr(runner, "close", None)
             if close:

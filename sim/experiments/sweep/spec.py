@@ -24,6 +24,11 @@ BACKENDS = ("local", "ray")
 #: The message when the Ray backend is asked for and ray is missing.
 RAY_MISSING = "the ray backend needs ray: pip install 'rover-pareto[cluster]'"
 
+#: Most items a sweep may have (a bigger grid is refused before it is expanded).
+MAX_ITEMS = 100_000
+#: A sweep's name: it names the default output folder ``logs/sweep-<name>``, so no path separators.
+NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")
+
 _RANGE = re.compile(r"paper-sim:(\d+)-(\d+)(?:/(\d+))?")
 
 
@@ -138,6 +143,8 @@ def expand_scenarios(specs: Sequence[str]) -> list[str]:
             a, b, step = int(m.group(1)), int(m.group(2)), int(m.group(3) or 1)
             if b < a or step < 1:
                 raise InputError(f"empty scenario range {s!r}")
+            if (b - a) // step + 1 > MAX_ITEMS:
+                raise InputError(f"scenario range {s!r} has more than {MAX_ITEMS} scenarios")
             out += [f"paper-sim:{k}" for k in range(a, b + 1, step)]
         else:
             out.append(s)
@@ -174,6 +181,13 @@ def make_spec(
         raise InputError("the simulator (sim.physics.episode) is not installed; use --no-sim")
     config = SweepConfig(algorithms, config.simulate, tuple(config.objectives), float(config.epsilon),
                          config.corner_cutting)
+    check_name(name)
+    count = 0
+    for scenarios, seeds, suns in grid:
+        count += len(expand_scenarios(scenarios)) * len(seeds) * len(suns)
+        if count > MAX_ITEMS:
+            raise InputError(f"the sweep's grid has more than {MAX_ITEMS} items (scenarios x seeds x sun "
+                             "azimuths); split it into several sweeps")
     items: dict[str, Item] = {}
     checked: set[str] = set()
     for scenarios, seeds, suns in grid:
@@ -188,6 +202,15 @@ def make_spec(
     if not items:
         raise InputError("the sweep's grid is empty")
     return SweepSpec(name, config, tuple(sorted(items.values(), key=lambda i: natural_key(i.id))))
+
+
+def check_name(name: Any) -> str:
+    """A sweep name is a file-name-safe word (:data:`NAME_RE`): it becomes the folder ``sweep-<name>``,
+    and a sweep file may come from someone else (``/../..`` must not write outside the logs)."""
+    if not isinstance(name, str) or not NAME_RE.fullmatch(name):
+        raise InputError(f"sweep name {name!r} must be 1-100 letters, digits, '.', '_' or '-' "
+                         "(starting with a letter or digit)")
+    return name
 
 
 def _list(value: Any, what: str, kind: type | tuple[type, ...], path: Path) -> list[Any]:
@@ -212,6 +235,9 @@ def _grid(table: dict[str, Any], path: Path, where: str) -> tuple[list[str], lis
     if isinstance(seeds_v, int) and not isinstance(seeds_v, bool):
         if seeds_v < 1:
             raise InputError(f"sweep file {path}: seeds = N needs N >= 1")
+        if seeds_v > MAX_ITEMS:
+            raise InputError(f"sweep file {path}: seeds = {seeds_v} is more than the {MAX_ITEMS} items a sweep "
+                             "may have")
         seeds = list(range(seeds_v))
     else:
         seeds = _list(seeds_v, "seeds", int, path)
@@ -258,8 +284,10 @@ def load_sweep(path: Path | str, simulate: bool | None = None) -> SweepSpec:
         objectives=tuple(objectives), epsilon=float(epsilon),
         corner_cutting=bool(doc.get("corner_cutting", False)),
     )
-    name = doc.get("name", path.stem)
-    if not isinstance(name, str) or not name:
-        raise InputError(f"sweep file {path}: name must be a non-empty string")
+    name = doc.get("name", re.sub(r"[^A-Za-z0-9._-]+", "-", path.stem).strip("-.") or "sweep")
+    try:
+        check_name(name)
+    except InputError as exc:
+        raise InputError(f"sweep file {path}: {exc}") from None
     return make_spec(name, grid, config)
 

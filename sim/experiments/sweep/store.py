@@ -197,17 +197,46 @@ def results_path(out_dir: Path, config: SweepConfig) -> Path:
 
 
 def load_results(path: Path, config: SweepConfig) -> dict[str, dict[str, Any]]:
-    """Finished records of ``path`` by item id (unreadable lines and other configurations skipped)."""
+    """Finished records of ``path`` by item id (damaged lines and other configurations skipped)."""
+    return read_results(path, config)[0]
+
+
+def _valid_record(rec: Any) -> bool:
+    """A record as :func:`run_item` writes it: an ``id``, ``rows`` (dicts with every :class:`Row`
+    field, of that item) and ``paths``."""
+    if not (isinstance(rec, dict) and isinstance(rec.get("id"), str) and isinstance(rec.get("rows"), list)
+            and isinstance(rec.get("paths"), list)):
+        return False
+    names = {f.name for f in fields(Row)}
+    return all(isinstance(r, dict) and names <= set(r) and r["item_id"] == rec["id"]
+               and isinstance(r["algorithm"], str) for r in rec["rows"])
+
+
+def read_results(path: Path, config: SweepConfig) -> tuple[dict[str, dict[str, Any]], int]:
+    """Finished records of ``path`` by item id, and the number of damaged lines skipped.
+
+    A line is damaged when it is not UTF-8, not JSON (a truncated last line of a killed run
+    included), nested too deeply to parse, or not a record (:func:`_valid_record`); records of
+    another configuration are skipped without counting.
+    """
     out: dict[str, dict[str, Any]] = {}
+    damaged = 0
     if not path.is_file():
-        return out
+        return out, damaged
     fp = config.fingerprint()
-    with path.open() as fh:
-        for line in fh:
-            try:
-                rec = json.loads(line)
-            except json.JSONDecodeError:
+    with path.open("rb") as fh:
+        for raw in fh:
+            if not raw.strip():
                 continue
-            if isinstance(rec, dict) and rec.get("fingerprint") == fp and "id" in rec:
-                out[rec["id"]] = rec
-    return out
+            try:
+                rec = json.loads(raw.decode("utf-8"))
+            except (UnicodeDecodeError, ValueError, RecursionError):
+                damaged += 1
+                continue
+            if isinstance(rec, dict) and rec.get("fingerprint") not in (None, fp):
+                continue
+            if not _valid_record(rec) or rec.get("fingerprint") != fp:
+                damaged += 1
+                continue
+            out[rec["id"]] = rec
+    return out, damaged
