@@ -11,6 +11,7 @@ second sweep into the same ``--out`` is refused instead of computing every item 
 
 from __future__ import annotations
 
+import contextlib
 import json
 import multiprocessing
 import os
@@ -68,7 +69,17 @@ def _warm_parent(items: list[Item], config: SweepConfig) -> None:
         import sim.physics.episode  # noqa: F401
 
 
-def _run_local(items: list[Item], config: SweepConfig, workers: int) -> Iterator[dict[str, Any]]:
+def _worker_init(close_fds: tuple[int, ...]) -> None:
+    """A forked worker: :func:`ignore_sigint`, and close the results file it inherited (its ``flock``
+    belongs to the parent: a worker still alive must not keep it)."""
+    ignore_sigint()
+    for fd in close_fds:
+        with contextlib.suppress(OSError):
+            os.close(fd)
+
+
+def _run_local(items: list[Item], config: SweepConfig, workers: int,
+               close_fds: tuple[int, ...] = ()) -> Iterator[dict[str, Any]]:
     workers = min(workers, len(items))
     if workers <= 1:
         for it in items:
@@ -79,7 +90,7 @@ def _run_local(items: list[Item], config: SweepConfig, workers: int) -> Iterator
         _warm_parent(items, config)
     with sigint_blocked():  # workers start with SIGINT blocked: no traceback from a Ctrl-C at start-up
         ex = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context(
-            "fork" if fork else "spawn"), initializer=ignore_sigint)
+            "fork" if fork else "spawn"), initializer=_worker_init, initargs=(close_fds if fork else (),))
         pending = {ex.submit(_work, it, config) for it in items}
     try:
         while pending:
@@ -89,8 +100,11 @@ def _run_local(items: list[Item], config: SweepConfig, workers: int) -> Iterator
     except BaseException:
         for fut in pending:
             fut.cancel()
-        for proc in list(getattr(ex, "_processes", {}).values()):  # stop items still running
+        procs = list(getattr(ex, "_processes", {}).values())
+        for proc in procs:  # stop items still running
             proc.terminate()
+        for proc in procs:
+            proc.join(timeout=2)
         ex.shutdown(wait=False, cancel_futures=True)
         raise
     ex.shutdown(wait=True)
@@ -223,7 +237,7 @@ def _sweep(spec: SweepSpec, path: Path, fh: Any, workers: int, backend: str, add
     t_start = time.monotonic()
     computed = 0
     if todo:
-        runner = (_run_local(todo, spec.config, int(workers)) if backend == "local"
+        runner = (_run_local(todo, spec.config, int(workers), (fh.fileno(),)) if backend == "local"
                   else _run_ray(todo, spec.config, int(workers), address))
         try:
             fh.seek(0, os.SEEK_END)
