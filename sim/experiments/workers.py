@@ -34,6 +34,7 @@ import pickle
 import select
 import signal
 import sys
+import threading
 import time
 from collections.abc import Iterator
 from typing import Any
@@ -69,17 +70,27 @@ def ignore_sigint() -> None:
 
 
 @contextlib.contextmanager
-def sigint_blocked() -> Iterator[None]:
-    """Block SIGINT in this thread while worker processes are started: a child (forked, or spawned:
-    the mask survives ``exec``) starts with SIGINT blocked, so a Ctrl-C during its start-up cannot
-    print a ``KeyboardInterrupt`` traceback; the parent gets a pending SIGINT when this ends."""
+def sigint_blocked(ignore: bool = False) -> Iterator[None]:
+    """Start worker processes inside this, so that a Ctrl-C during their start-up cannot print a
+    ``KeyboardInterrupt`` traceback from them.
+
+    SIGINT is blocked in this thread: a child made by ``fork`` inherits the mask and ignores SIGINT
+    before it unblocks it. ``ignore`` (for ``spawn``, whose interpreter imports for seconds and
+    whose mask ``subprocess`` resets) also sets SIGINT to be ignored, a disposition that survives
+    ``exec`` (in the main thread only): a Ctrl-C within those few milliseconds is then lost when
+    another thread (a BLAS pool) takes it. Otherwise a Ctrl-C meanwhile arrives at the end.
+    """
     if not hasattr(signal, "pthread_sigmask"):
         yield
         return
     old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    in_main = ignore and threading.current_thread() is threading.main_thread()
+    handler = signal.signal(signal.SIGINT, signal.SIG_IGN) if in_main else None
     try:
         yield
     finally:
+        if in_main:
+            signal.signal(signal.SIGINT, handler)
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
@@ -105,7 +116,7 @@ class EpisodePool:
         self._async: dict[Any, Any] = {}
         self._pool = None
         if jobs > 1:
-            with sigint_blocked():
+            with sigint_blocked(ignore=True):
                 self._pool = multiprocessing.get_context("spawn").Pool(jobs, initializer=ignore_sigint)
 
     def submit(self, key: Any, job: tuple[Any, ...]) -> None:
