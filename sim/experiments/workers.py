@@ -63,9 +63,11 @@ def die_with_parent() -> None:
 
 
 def ignore_sigint() -> None:
-    """Worker initializer: Ctrl-C goes to the parent, which stops the workers; the worker dies
-    with its parent (even a SIGKILLed one)."""
+    """Worker initializer: Ctrl-C goes to the parent, which stops the workers; SIGTERM (how the
+    parent stops them) has its default action, whatever handler a forked worker inherited; the
+    worker dies with its parent (even a SIGKILLed one)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     die_with_parent()
 
 
@@ -108,7 +110,10 @@ class EpisodePool:
     Parameters
     ----------
     jobs
-        Worker processes (``spawn``); 1 or less computes each episode in this process when asked.
+        Worker processes, forked from this process (warm: MuJoCo and the model code are already
+        imported; ``spawn`` where there is no ``fork``); 1 or less computes each episode in this
+        process when asked. They start with SIGINT blocked and ignore it (Ctrl-C is the parent's),
+        and die with the parent.
     """
 
     def __init__(self, jobs: int) -> None:
@@ -116,8 +121,10 @@ class EpisodePool:
         self._async: dict[Any, Any] = {}
         self._pool = None
         if jobs > 1:
-            with sigint_blocked(ignore=True):
-                self._pool = multiprocessing.get_context("spawn").Pool(jobs, initializer=ignore_sigint)
+            fork = "fork" in multiprocessing.get_all_start_methods()
+            with sigint_blocked(ignore=not fork):
+                self._pool = multiprocessing.get_context("fork" if fork else "spawn").Pool(
+                    jobs, initializer=ignore_sigint)
 
     def submit(self, key: Any, job: tuple[Any, ...]) -> None:
         """Queue the episode ``job`` (scenario, cells, algorithm, path index, config, model) under ``key``;
