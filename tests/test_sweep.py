@@ -191,3 +191,80 @@ def test_time_limit_keeps_the_finished_items(tmp_path: Path) -> None:
     assert part.computed == 1 and len(part.rows) == 1 and part.notes[0].startswith("partial: ")
     rest = run_sweep(spec, tmp_path)
     assert (rest.computed, rest.reused, rest.notes) == (3, 1, ())
+
+
+# ----------------------------------------------------------------------- hostile sweep files (issue 11)
+
+
+@pytest.mark.parametrize("text, message", [
+    ('algorithms = ["astar"]\nscenarios = ["paper-sim:0"]\nseeds = 100000000\n', "more than the 100000 items"),
+    ('algorithms = ["astar"]\nscenarios = ["paper-sim:0-79"]\nseeds = 2000\n', "more than 100000 items"),
+    ('algorithms = ["astar"]\nscenarios = ["paper-sim:0-100000000"]\n', "more than 100000 scenarios"),
+    ('name = "/../../../escaped_by_name"\nalgorithms = ["astar"]\nscenarios = ["paper-sim:0"]\n', "sweep name"),
+    ('name = ".."\nalgorithms = ["astar"]\nscenarios = ["paper-sim:0"]\n', "sweep name"),
+    ('name = "a/b"\nalgorithms = ["astar"]\nscenarios = ["paper-sim:0"]\n', "sweep name"),
+])
+def test_huge_grids_and_path_names_are_refused_at_once(tmp_path: Path, text: str, message: str) -> None:
+    import time
+
+    t0 = time.monotonic()
+    with pytest.raises(InputError, match="^sweep file .*" if "name" in message else None) as err:
+        load_sweep(write(tmp_path / "s.toml", text))
+    assert message in str(err.value) and "\n" not in str(err.value) and time.monotonic() - t0 < 5
+
+
+def test_escaping_name_writes_nothing_outside(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                              capsys: pytest.CaptureFixture[str]) -> None:
+    work = tmp_path / "a" / "b" / "c"
+    work.mkdir(parents=True)
+    monkeypatch.chdir(work)
+    bad = write(work / "s.toml", 'name = "/../../../escaped_by_name"\nalgorithms = ["astar"]\n'
+                'scenarios = ["paper-sim:0"]\n')
+    assert main(["sweep", str(bad), "--workers", "1"]) == 2
+    assert "sweep name" in capsys.readouterr().err
+    assert not list(tmp_path.rglob("*escaped*")) and not list(tmp_path.rglob("rows.*"))
+
+
+def test_damaged_results_lines_are_skipped_and_counted(tmp_path: Path) -> None:
+    spec = make_spec("d", [(["paper-sim:0-2"], [0], [None])], SweepConfig(("astar",)))
+    first = run_sweep(spec, tmp_path, workers=1)
+    path = first.results_path
+    lines = path.read_bytes().splitlines(keepends=True)
+    fp = json.loads(lines[0])["fingerprint"]
+    damaged = [b"\xff\xfe not utf-8\n", b"[" * 100000 + b"\n",
+               json.dumps({"fingerprint": fp, "id": "paper-sim:1|seed=0|sun=default"}).encode() + b"\n",
+               json.dumps({"fingerprint": fp, "id": "paper-sim:2|seed=0|sun=default", "rows": [{"x": 1}],
+                           "paths": []}).encode() + b"\n"]
+    path.write_bytes(lines[0] + b"".join(damaged))  # item 0 intact, items 1 and 2 damaged
+    again = run_sweep(spec, tmp_path, workers=1)
+    assert (again.reused, again.computed) == (1, 2)
+    assert any(n.startswith("skipped 4 damaged line(s)") for n in again.notes)
+    assert [r.identity() for r in again.rows] == [r.identity() for r in first.rows]
+
+
+def test_cli_reports_damaged_lines_and_writes_clean_rows(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    good = write(tmp_path / "s.toml", 'algorithms = ["astar"]\nscenarios = ["paper-sim:0-1"]\n')
+    assert main(["sweep", str(good), "--workers", "1", "--out", str(tmp_path / "o")]) == 0
+    (results,) = (tmp_path / "o").glob("results-*.jsonl")
+    with results.open("ab") as fh:
+        fh.write(b'{"fingerprint": "' + json.loads(results.read_text().splitlines()[0])["fingerprint"].encode()
+                 + b'", "id": "junk"}\n')
+    capsys.readouterr()
+    assert main(["sweep", str(good), "--workers", "1", "--out", str(tmp_path / "o")]) == 0
+    assert "rover sweep: note: skipped 1 damaged line(s)" in capsys.readouterr().err
+    csv_lines = (tmp_path / "o" / "rows.csv").read_text().splitlines()
+    assert len(csv_lines) == 3 and all("paper-sim" in line for line in csv_lines[1:])
+
+
+def test_a_second_sweep_into_the_same_folder_is_refused(tmp_path: Path) -> None:
+    import fcntl
+
+    from sim.experiments.sweep import results_path
+
+    spec = make_spec("l", [(["paper-sim:0"], [0], [None])], SweepConfig(("astar",)))
+    path = results_path(tmp_path, spec.config)
+    with path.open("a") as fh:  # another sweep holds the file
+        fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        with pytest.raises(InputError, match="another sweep is writing .*give another --out"):
+            run_sweep(spec, tmp_path, workers=1)
+    assert run_sweep(spec, tmp_path, workers=1).computed == 1  # the lock is gone with its holder
