@@ -5,7 +5,10 @@ Writes the ``rover.run/1`` JSON document to ``<log dir>/<run stem>.json`` after 
 episode (an interrupted run keeps what was simulated) and, with ``--json``, to stdout at the end
 (the table then goes to stderr). With ``--jobs N`` (default: 2 where there are 2 cores) episodes
 run in N worker processes; the output does not depend on N. Exit status 0 when the run completes, whatever the episodes'
-outcomes (a failed episode is a result); 1 when an algorithm found no path.
+outcomes (a failed episode is a result); 1 when an algorithm found no path; 2 when a search stopped
+at its memory bound or at ``--time-limit S`` (each search runs in a child process, see
+:mod:`sim.experiments.workers`). Ctrl-C (130) and SIGTERM (143) keep the finished plans and
+episodes in the JSON (``"complete": false``) and a finished ``.rrd``.
 """
 
 from __future__ import annotations
