@@ -108,7 +108,7 @@ def test_a_signal_stops_a_long_search_within_a_second(big_map: Path, sig: int, s
     r = Rover("-vv", "plan", str(big_map), "-a", "astar", "-a", "astar-po", "--json")
     try:
         r.wait_for_err("astar: 1 path(s)")  # astar is done, astar-po has started (it takes minutes)
-        time.sleep(0.5)
+        time.sleep(1.0)
         t0 = time.monotonic()
         os.killpg(r.proc.pid, sig)
         r.wait_for_err("rover plan: ", timeout=10)

@@ -16,8 +16,9 @@ slices of :data:`POLL_S` seconds. The parent stays responsive:
   whose ``extra["error"]`` says so (as a search stopped at its memory bound does in
   :func:`planner.plan.plan_all`): the command line prints it in one line and exits 2.
 
-The child ignores SIGINT (a terminal's Ctrl-C goes to the whole process group; the parent decides),
-keeps SIGTERM's default action, and is killed by the kernel if the parent dies
+The child ignores SIGINT and SIGTERM (a terminal's Ctrl-C, or a SIGTERM to the process group, reaches
+it too; the parent decides, keeping a search that has just finished), and is killed by the kernel
+if the parent dies
 (``PR_SET_PDEATHSIG``). SIGINT is blocked in the parent around ``fork`` so that it cannot reach
 the child before it ignores it (no traceback, ever). The cost is one ``fork`` per search (a few
 milliseconds); on platforms without ``fork`` the searches run in this process, unguarded.
@@ -188,7 +189,7 @@ def _child(problem: Any, algorithm: str, options: dict[str, Any], wfd: int) -> N
     status = 0
     try:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
-        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
         die_with_parent()
         signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
         from planner.plan import plan_all
@@ -217,6 +218,20 @@ def _kill(pid: int) -> None:
         os.waitpid(pid, 0)
 
 
+def _drain(rfd: int, chunks: list[bytes]) -> Any:
+    """The child's result if it has already written all of it (no waiting), else ``None``."""
+    try:
+        while select.select([rfd], [], [], 0)[0]:
+            chunk = os.read(rfd, 1 << 20)
+            if not chunk:
+                kind, value = pickle.loads(b"".join(chunks))
+                return value if kind == "ok" else None
+            chunks.append(chunk)
+    except Exception:  # noqa: BLE001 - half a result is no result
+        return None
+    return None
+
+
 def _search_in_child(problem: Any, algorithm: str, options: dict[str, Any], limit_s: float | None) -> Any:
     """One search in a forked child; its :class:`PlanResult`, or ``None`` at the time limit."""
     rfd, wfd = os.pipe()
@@ -240,7 +255,9 @@ def _search_in_child(problem: Any, algorithm: str, options: dict[str, Any], limi
             elif limit_s is not None and time.monotonic() - t0 >= limit_s:
                 _kill(pid)
                 return None
-    except BaseException:
+    except BaseException as exc:
+        if isinstance(exc, KeyboardInterrupt):  # a search that has just finished is kept
+            exc.result = _drain(rfd, chunks)  # type: ignore[attr-defined]
         _kill(pid)
         raise
     finally:
@@ -318,7 +335,9 @@ def guarded_plan_all(problem: Any, algorithms: list[str], options: dict[str, dic
             warm_up(problem, a, dict(options.get(a, {})))
             t0 = time.monotonic()
             result = _search_in_child(problem, a, dict(options.get(a, {})), time_limit_s)
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as exc:
+            if getattr(exc, "result", None) is not None:
+                results.append(exc.result)
             raise SearchInterrupted(results) from None
         if result is None:
             result = PlanResult(a, False, 0, time.monotonic() - t0, (), {"error": time_limit_message(time_limit_s)})
