@@ -99,6 +99,11 @@ def sigterm_as_interrupt() -> Iterator[None]:
         stopped_by["signal"] = signal.SIGTERM
         raise KeyboardInterrupt("terminated (SIGTERM)")
 
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():  # signals are the main thread's
+        yield
+        return
     previous = signal.signal(signal.SIGTERM, handler)
     try:
         yield
