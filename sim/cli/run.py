@@ -5,7 +5,10 @@ Writes the ``rover.run/1`` JSON document to ``<log dir>/<run stem>.json`` after 
 episode (an interrupted run keeps what was simulated) and, with ``--json``, to stdout at the end
 (the table then goes to stderr). With ``--jobs N`` (default: 2 where there are 2 cores) episodes
 run in N worker processes; the output does not depend on N. Exit status 0 when the run completes, whatever the episodes'
-outcomes (a failed episode is a result); 1 when an algorithm found no path.
+outcomes (a failed episode is a result); 1 when an algorithm found no path; 2 when a search stopped
+at its memory bound or at ``--time-limit S`` (each search runs in a child process, see
+:mod:`sim.experiments.workers`). Ctrl-C (130) and SIGTERM (143) keep the finished plans and
+episodes in the JSON (``"complete": false``) and a finished ``.rrd``.
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from planner.plan import ALGORITHMS, check_algorithms
-from sim.cli.common import add_scenario_arguments, exit_status, scenario_from_args
+from sim.cli.common import add_scenario_arguments, add_time_limit_argument, exit_status, scenario_from_args
 from sim.experiments.pipeline import RunObserver
 
 HELP = "plan, simulate every path in MuJoCo and compare planned with simulated costs"
@@ -67,6 +70,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from sim.recording.session import add_live_arguments
 
     add_live_arguments(parser)  # --connect [ADDR], --serve-web
+    add_time_limit_argument(parser)
+
+
+def check_model_file(path: Path | None) -> None:
+    """``--model`` names a readable file (checked before MuJoCo opens it: MuJoCo would leave a
+    ``MUJOCO_LOG.TXT`` in the working folder)."""
+    from planner.errors import InputError
+
+    if path is None:
+        return
+    if not path.exists():
+        raise InputError(f"model file {path} does not exist")
+    if not path.is_file():
+        raise InputError(f"model file {path} is not a file")
+    if not os.access(path, os.R_OK):
+        raise InputError(f"model file {path} is not readable")
 
 
 def print_table(comparisons: list[Any], title: str, stream: Any) -> None:
@@ -135,6 +154,17 @@ class _RunFiles(RunObserver):
         self.recording.log_episode(index, comparison.trace)
         self.write(False)
 
+    def write_failed(self) -> None:
+        """After a failure: the JSON with what was done (``complete: false``), or none at all when it
+        cannot be written (the claimed empty file is removed)."""
+        from planner.errors import InputError
+
+        try:
+            self.write(False)
+        except InputError:
+            if self.json_path.is_file() and self.json_path.stat().st_size == 0:
+                self.json_path.unlink(missing_ok=True)
+
     def stop_status(self) -> None:
         if self._status is not None:
             self._status.stop()
@@ -151,11 +181,12 @@ def run(args: argparse.Namespace) -> int:
     from sim import default_log_dir
     from sim.experiments.compare import summary_markdown
     from sim.experiments.pipeline import RunConfig, run_pipeline
+    from sim.experiments.workers import SearchInterrupted, check_time_limit
     from sim.physics.calibrate import FITTED
     from sim.physics.episode import EpisodeConfig
     from sim.physics.scene import check_model_matches, load_rover_spec
     from sim.recording.rrdfile import recording_path
-    from sim.recording.runfiles import ensure_log_dir, run_stem
+    from sim.recording.runfiles import claim_run_stem, ensure_log_dir
     from sim.recording.session import RunRecording, check_rerun_enabled, live_from_args
     from sim.world.truth import resolve_world
 
@@ -163,7 +194,8 @@ def run(args: argparse.Namespace) -> int:
     jobs = args.jobs if args.jobs is not None else min(2, os.cpu_count() or 1)
     config = RunConfig(tuple(algorithms), corner_cutting=args.corner_cutting, judge=False,
                        max_paths=args.max_paths, jobs=jobs, model_path=args.model,
-                       episode=EpisodeConfig(rock_margin_cells=None if args.all_rocks else 3))
+                       episode=EpisodeConfig(rock_margin_cells=None if args.all_rocks else 3),
+                       guard_searches=True, search_time_limit_s=check_time_limit(args.time_limit))
     scenario = scenario_from_args(args)
     world, world_seed = resolve_world(scenario, args.world, args.world_seed)
     config = dataclasses.replace(config, world=world, world_seed=world_seed, replan=args.replan)
@@ -172,9 +204,12 @@ def run(args: argparse.Namespace) -> int:
         rover = RoverParams.from_mapping({k: getattr(top, k) for k in FITTED}, base=scenario.rover)
         scenario = dataclasses.replace(scenario, rover=rover)
     # a bad model, or one that does not weigh what the planner assumes, is bad input, before any work
+    check_model_file(args.model)
     check_model_matches(load_rover_spec(args.model), scenario.rover, args.model)
+    if not args.no_log:
+        check_rerun_enabled()  # RERUN=off would silently drop the recording: refuse it (before any folder)
     log_dir = ensure_log_dir(args.log_dir if args.log_dir is not None else default_log_dir())
-    stem = run_stem(args.scenario, scenario.seed)
+    stem = claim_run_stem(log_dir, args.scenario, scenario.seed)  # <stem>.json created exclusively
     json_path = log_dir / f"{stem}.json"
     command = "rover run " + shlex.join(sys.argv[2:]) if sys.argv[1:2] == ["run"] else None
     err = Console(stderr=True)
@@ -182,10 +217,12 @@ def run(args: argparse.Namespace) -> int:
 
     # The recording receives the plans, each finished EpisodeTrace and the summary, and is
     # closed with the run's status (also on Ctrl-C and on failure) so the .rrd is always complete.
-    if not args.no_log:
-        check_rerun_enabled()  # RERUN=off would silently drop the recording: refuse it
     rrd = None if args.no_log else recording_path(log_dir, stem)
-    recording = RunRecording(rrd, scenario=scenario, algorithms=algorithms, live=live_from_args(args))
+    try:
+        recording = RunRecording(rrd, scenario=scenario, algorithms=algorithms, live=live_from_args(args))
+    except BaseException:
+        json_path.unlink(missing_ok=True)  # the claimed, still empty .json
+        raise
     if recording.viewer_url is not None:
         print(f"rover run: serving the run to a browser while it goes: open {recording.viewer_url}", file=sys.stderr)
     files = _RunFiles(scenario, json_path, rrd, command, recording, err)
@@ -195,12 +232,18 @@ def run(args: argparse.Namespace) -> int:
         recording.log_summary(summary_markdown(scenario, files.comparisons))
         doc = files.write(True)
         status = "complete"
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         files.stop_status()
+        if isinstance(exc, SearchInterrupted) and exc.results:  # the searches that finished are kept
+            files.planned(None, exc.results)
         files.write(False)
         status = "interrupted"
         kept = f"{json_path}" + ("" if rrd is None else f" and {rrd}")
-        print(f"rover run: interrupted after {len(files.comparisons)} episode(s); kept {kept}", file=sys.stderr)
+        raise KeyboardInterrupt(*exc.args, f"after {len(files.comparisons)} episode(s); kept {kept} "
+                                f"({len(files.plans)} search result(s))") from None
+    except BaseException:
+        files.stop_status()
+        files.write_failed()
         raise
     finally:
         files.stop_status()

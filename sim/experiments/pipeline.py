@@ -28,7 +28,7 @@ from planner.plan import PlanResult, SearchProblem, check_algorithms, plan_all, 
 from planner.replan import plan_with_obstacles
 from planner.scenarios import Scenario
 from sim.experiments.compare import Comparison
-from sim.experiments.workers import EpisodePool
+from sim.experiments.workers import EpisodePool, guarded_plan_all
 from sim.physics.episode import EpisodeConfig
 from sim.physics.navigator import NavigationConfig
 from sim.physics.trace import EpisodeTrace
@@ -69,6 +69,12 @@ class RunConfig:
         In a ``rough`` world the rover senses the truth with ``sensor`` and, with ``replan``,
         replans when its belief invalidates the path (:mod:`sim.physics.navigator`); without
         ``replan`` it drives its plan blind (the belief is still recorded).
+    guard_searches
+        Run each search in a child process (:func:`sim.experiments.workers.guarded_plan_all`):
+        Ctrl-C is answered at once, with the finished searches kept.
+    search_time_limit_s
+        Stop a search after this many seconds (implies ``guard_searches``): a result without
+        paths whose ``extra["error"]`` says so.
     """
 
     algorithms: tuple[str, ...]
@@ -84,6 +90,8 @@ class RunConfig:
     world_seed: int = 0
     replan: bool = True
     sensor: RangeSensor = field(default_factory=RangeSensor)
+    guard_searches: bool = False
+    search_time_limit_s: float | None = None
 
     def __post_init__(self) -> None:
         from planner.errors import InputError
@@ -163,7 +171,11 @@ def run_pipeline(scenario: Scenario, config: RunConfig, observer: RunObserver | 
         truth = build_ground_truth(scenario, config.world, config.world_seed)
         observer.world_built(truth)
     problem = prepare(scenario, config.corner_cutting)
-    results = plan_all(problem, algorithms, {k: dict(v) for k, v in config.options.items()})
+    options = {k: dict(v) for k, v in config.options.items()}
+    if config.guard_searches or config.search_time_limit_s is not None:
+        results = guarded_plan_all(problem, algorithms, options, config.search_time_limit_s)
+    else:
+        results = plan_all(problem, algorithms, options)
     judgements = judge_results(problem, results) if config.judge else {}
     observer.planned(problem, results)
     comparisons: list[Comparison] = []
