@@ -100,6 +100,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=10)
     ap.add_argument("--k-study", action="store_true")
+    ap.add_argument("--start-seed", type=int, default=0, help="resume: keep the --out file's rows of earlier seeds")
     ap.add_argument("--out", type=Path, default=Path("logs/world-experiment.json"))
     ap.add_argument("--table", type=Path, default=None, help="print the table of an earlier --out file and exit")
     args = ap.parse_args()
@@ -111,7 +112,9 @@ def main() -> int:
         print(k_study(args.seeds))
     else:
         rows = []
-        for seed in range(args.seeds):
+        if args.start_seed and args.out.is_file():
+            rows = [r for r in json.loads(args.out.read_text()) if r["seed"] < args.start_seed]
+        for seed in range(args.start_seed, args.seeds):
             for replan in (True, False):
                 rows += drive(seed, replan, ALGORITHMS)
             args.out.parent.mkdir(parents=True, exist_ok=True)
