@@ -44,7 +44,7 @@ from sim.physics.scene import Scene, build_scene
 from sim.physics.trace import EpisodeTrace
 
 if TYPE_CHECKING:
-    from sim.physics.navigator import NavigationConfig, Navigator
+    from sim.physics.navigator import NavigationConfig, Navigator, Replan
     from sim.world.truth import GroundTruth
 
 
@@ -142,6 +142,11 @@ def run_episode(
     return simulate(scene, scenario, algorithm, path_index, config, navigator, rebuild=build)
 
 
+#: A stuck rover with a navigator backs up this fast for this long before it follows its new plan.
+RECOVERY_SPEED_MPS = 0.1
+RECOVERY_REVERSE_S = 3.0
+
+
 def _follower(cells: np.ndarray, scenario: Scenario, params: ControllerParams) -> PathFollower:
     """A path follower along the cell centres of ``cells``, slowed on steep segments."""
     cm = scenario.costmap
@@ -210,12 +215,30 @@ def simulate(
     cmd = np.zeros((max_ticks, 2))
     outcome, reason = "timeout", f"did not reach the goal within {timeout_s:.0f} s"
     n = 0
+    recoveries, reverse_until_s = 0, -1.0
+
+    def take(decision: Replan) -> str | None:
+        """Follow a replanned path (the rocks near it rebuilt); the planner's reason when there is none."""
+        nonlocal follower, scene, m, d, sd, ctrl, snap_prog
+        if decision.cells is None:
+            return decision.reason
+        plans.append(decision.cells)
+        follower = _follower(decision.cells, scenario, cp)
+        follower.turning = not follower.done  # stop, face the new path's first move, then go
+        snap_prog = -1.0
+        if rebuild is not None:
+            scene = rebuild(np.concatenate(plans))
+            m, d = scene.model, _transfer(d, scene.model)
+            sd, ctrl = d.sensordata, d.ctrl
+        return None
+
+    sd = ctrl = None
+    snap_prog, snap_yaw = -1.0, 0.0
     try:
         mujoco.mj_forward(m, d)
         mujoco.mj_step(m, d, max(1, int(round(config.settle_s / m.opt.timestep))))
         sd = d.sensordata
         ctrl = d.ctrl
-        snap_prog, snap_yaw = -1.0, 0.0
         for tick in range(max_ticks):
             buf[tick] = sd
             n = tick + 1
@@ -231,23 +254,19 @@ def simulate(
                 outcome, reason = "left-map", f"rover left the map at ({px:.2f}, {py:.2f}) m"
                 break
             yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+            decision = None
             if navigator is not None and navigator.due(tick * dt_ctrl):
                 decision = navigator.sense(tick * dt_ctrl, np.array([px, py]), yaw, _rotation(qw, qx, qy, qz),
                                            follower.seg)
-                if decision is not None and decision.cells is None:
-                    outcome, reason = "blocked", decision.reason
+            if decision is not None:
+                blocked_reason = take(decision)
+                if blocked_reason is not None:
+                    outcome, reason = "blocked", blocked_reason
                     break
-                if decision is not None:  # replanned: stop, take the new path, rebuild the rocks near it
-                    plans.append(decision.cells)
-                    follower = _follower(decision.cells, scenario, cp)
-                    follower.turning = not follower.done  # stop, face the new path's first move, then go
-                    snap_prog = -1.0
-                    if rebuild is not None:
-                        scene = rebuild(np.concatenate(plans))
-                        m, d = scene.model, _transfer(d, scene.model)
-                        sd, ctrl = d.sensordata, d.ctrl
             plan_of[tick] = len(plans) - 1
             v, w = follower.command(px, py, yaw)
+            if tick * dt_ctrl < reverse_until_s:  # backing away from where it got stuck
+                v, w = -RECOVERY_SPEED_MPS, 0.0
             progress[tick] = follower.progress_m
             seg_of[tick] = follower.seg
             if follower.done:
@@ -256,10 +275,22 @@ def simulate(
             if tick % stuck_ticks == 0:
                 if (snap_prog >= 0.0 and follower.progress_m - snap_prog < config.stuck_progress_m
                         and abs(math.remainder(yaw - snap_yaw, 2 * math.pi)) < 0.1):
-                    outcome = "stuck"
-                    reason = (f"less than {config.stuck_progress_m} m of progress in "
-                              f"{config.stuck_window_s:.0f} s at {follower.progress_m:.1f} m")
-                    break
+                    recovery = None
+                    if navigator is not None and recoveries < navigator.config.max_recoveries:
+                        recoveries += 1
+                        recovery = navigator.recover(tick * dt_ctrl, np.array([px, py]), follower.seg)
+                    if recovery is not None:
+                        blocked_reason = take(recovery)
+                        if blocked_reason is not None:
+                            outcome, reason = "blocked", blocked_reason
+                            break
+                        reverse_until_s = tick * dt_ctrl + RECOVERY_REVERSE_S
+                        v, w = -RECOVERY_SPEED_MPS, 0.0
+                    else:
+                        outcome = "stuck"
+                        reason = (f"less than {config.stuck_progress_m} m of progress in "
+                                  f"{config.stuck_window_s:.0f} s at {follower.progress_m:.1f} m")
+                        break
                 snap_prog, snap_yaw = follower.progress_m, yaw
             if tick % warn_ticks == 0 and any(wn.number for wn in d.warning):
                 outcome, reason = "unstable", _warning_text(d)

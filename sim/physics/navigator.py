@@ -15,6 +15,9 @@ replans from its current cell on the belief (:class:`planner.replan.Replanner`: 
 ``pareto`` with the least-predicted-energy path taken every time) and follows the new path. A
 replan that finds no path ends the drive with outcome ``blocked`` and the planner's reason.
 
+A rover that gets stuck (no progress for the episode's stuck window) backs up and replans with the
+cell it could not enter marked blocked (:meth:`Navigator.recover`), at most ``max_recoveries`` times.
+
 With ``replan=False`` the rover still senses (the belief is recorded) but drives its first plan
 blind. Nothing here draws random numbers: the same world, plan and settings give the same drive.
 """
@@ -70,6 +73,8 @@ class NavigationConfig:
         Relative change of the remaining path's predicted energy that triggers a replan.
     max_replans
         At most this many replans per drive (then the rover drives its last plan blind).
+    max_recoveries
+        At most this many stuck recoveries (back up, mark the cell ahead blocked, replan).
     """
 
     algorithm: str
@@ -78,6 +83,7 @@ class NavigationConfig:
     sensor: RangeSensor = field(default_factory=RangeSensor)
     cost_change: float = DEFAULT_COST_CHANGE
     max_replans: int = 100
+    max_recoveries: int = 3
 
 
 @dataclass(frozen=True)
@@ -163,6 +169,28 @@ class Navigator:
         mask[tuple(remaining[0])] = False  # nor is the segment it is on blocked behind it
         if not remaining_blocked(remaining, mask) and not self._cost_moved(remaining, update):
             return None
+        return self._replan(time_s, cell, mask)
+
+    def recover(self, time_s: float, xy: np.ndarray, seg: int) -> Replan | None:
+        """The rover is stuck: mark the path's next cell blocked in the belief and replan around it.
+
+        Returns ``None`` when there is nothing to mark (the next cell is the goal or the rover's own).
+        """
+        if self._replanner is None:
+            return None
+        cell = tuple(int(v) for v in world_to_cell(np.asarray(xy, dtype=float), self.scenario.costmap.cell_size_m))
+        ahead = tuple(int(v) for v in self.cells[min(max(0, int(seg)) + 1, len(self.cells) - 1)])
+        if ahead == cell or ahead == tuple(self.scenario.goal):
+            return None
+        self.belief.blocked[ahead] = True
+        self.events.append({"time_s": time_s, "kind": "stuck", "cell": list(ahead)})
+        mask = self.belief.blocked.copy()
+        mask[cell] = False
+        return self._replan(time_s, cell, mask)
+
+    def _replan(self, time_s: float, cell: tuple[int, int], mask: np.ndarray) -> Replan:
+        """Replan from ``cell`` on the belief ``mask`` (the rover's cell already cleared)."""
+        assert self._replanner is not None
         t0 = time.perf_counter()
         res = self._replanner.replan(cell, mask, self.belief.elevation_m)
         self.replan_time_s += time.perf_counter() - t0
