@@ -32,21 +32,21 @@ def main() -> None:
     occ = random_obstacles((n, n), 0.2, rng, (0, 0), (n - 1, n - 1))
     sc = from_arrays("bench", occ, np.zeros((n, n)), slope_limit=False)
     problem = prepare(sc, corner_cutting=True)
-    res = plan(problem, "astar")  # warm-up (JIT)
+    res = plan(problem, "astar")  # warm-up (JIT, first-call buffers)
     times: dict[str, float] = {}
     lengths: dict[str, float] = {}
     times["astar"], res = best_of(lambda: plan(problem, "astar"), args.repeat)
     times["astar (search only)"] = res.time_s
     lengths["astar"] = res.paths[0].length_m
 
-    # The same kernel on pyastar2d's metric (diagonal step = 1, Chebyshev heuristic).
-    from planner.astar import astar_kernel
-    from planner.grid import NEIGHBOUR_OFFSETS
+    # The same kernel on pyastar2d's metric (diagonal step = 1, Chebyshev heuristic), on the same
+    # buffers (a workspace per map: repeated calls allocate nothing map-sized).
+    from planner.astar import workspace
 
-    flat_ok = sc.costmap.passable.ravel()
-    kargs = (flat_ok, n, n, NEIGHBOUR_OFFSETS, np.ones(8), True, 0, n * n - 1, 1.0, 0.0)
-    astar_kernel(*kargs)
-    times["astar, unit diagonals"], (kp, kexp) = best_of(lambda: astar_kernel(*kargs), args.repeat)
+    ws = workspace(problem)
+    ws.run(0, n * n - 1, np.ones(8), 1.0, 0.0)
+    times["astar, unit diagonals"], (kp, kexp, _) = best_of(
+        lambda: ws.run(0, n * n - 1, np.ones(8), 1.0, 0.0), args.repeat)
     lengths["astar, unit diagonals"] = float(len(kp) - 1)
     try:
         import pyastar2d

@@ -10,3 +10,17 @@ class InputError(ValueError):
 
 class FrontTooLarge(InputError):
     """A multi-objective search exceeded its memory bound (suggest ``--epsilon``)."""
+
+
+class SearchStopped(InputError):
+    """A single-path search stopped before it finished: its time limit passed or the caller's
+    ``should_stop()`` returned true (checked between bounded slices of the search, ~0.05 s apart).
+
+    ``reason`` is ``"time limit"`` or ``"stopped"``; ``expansions`` and ``elapsed_s`` say how far it got.
+    """
+
+    def __init__(self, message: str, reason: str, expansions: int, elapsed_s: float) -> None:
+        super().__init__(message)
+        self.reason = reason
+        self.expansions = expansions
+        self.elapsed_s = elapsed_s
