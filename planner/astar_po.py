@@ -31,12 +31,15 @@ ranges (whole open list versus front); both pick a node on the front at every st
 
 from __future__ import annotations
 
+import functools
+import math
 import time
+from collections.abc import Callable
 
 import numpy as np
 from numba import njit
 
-from planner.astar import trace_back
+from planner.astar import FOUND, NO_PATH, RUNNING, check_stop_options, run_in_slices, trace_back
 from planner.grid import step_lengths_m
 from planner.pareto import dominates_kernel
 from planner.problem import SearchOutput, SearchProblem
@@ -211,7 +214,7 @@ def _front_remove(cn: np.ndarray, front: np.ndarray, fpos: np.ndarray, witness: 
 
 
 @njit(cache=True)
-def paper_kernel(
+def reference_kernel(
     succ: np.ndarray, step: np.ndarray, h: np.ndarray, e: np.ndarray, s_in: np.ndarray,
     use_solar: bool, start: int, goal: int, mode: int, incremental: bool = True,
 ) -> tuple[np.ndarray, int]:
@@ -321,6 +324,563 @@ def paper_kernel(
     return trace_back(parent, start, goal), expansions
 
 
+# ---------------------------------------------------------------------------------------------
+# The indexed kernel: a static spatial tree over the grid with per-node criterion bounds.
+# ---------------------------------------------------------------------------------------------
+
+#: Largest number of cells in one leaf of the spatial tree (a leaf is scanned cell by cell).
+LEAF_CELLS = 16
+
+
+@njit(cache=True)
+def build_tree(height: int, width: int, leaf_cells: int = LEAF_CELLS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Static k-d tree over the grid's cells: ``(rect, links, leaf_of)``.
+
+    Node 0 is the root; ``rect[i] = (r0, r1, c0, c1)`` is node ``i``'s half-open rectangle of
+    cells, ``links[i] = (left, right, up)`` (-1 where absent; children have larger indices than
+    their parent), and ``leaf_of[v]`` the leaf holding flat cell ``v``. A rectangle of more than
+    ``leaf_cells`` cells is halved across its longer side.
+    """
+    n = height * width
+    cap = 2 * (n // max(1, leaf_cells // 2)) + 8
+    rect = np.empty((cap, 4), np.int64)
+    links = np.full((cap, 3), -1, np.int64)
+    leaf_of = np.empty(n, np.int64)
+    rect[0, 0] = 0
+    rect[0, 1] = height
+    rect[0, 2] = 0
+    rect[0, 3] = width
+    count = 1
+    i = 0
+    while i < count:
+        r0, r1, c0, c1 = rect[i, 0], rect[i, 1], rect[i, 2], rect[i, 3]
+        if (r1 - r0) * (c1 - c0) > leaf_cells:
+            a = count
+            b = count + 1
+            rect[a] = rect[i]
+            rect[b] = rect[i]
+            if r1 - r0 >= c1 - c0:
+                mid = r0 + (r1 - r0) // 2
+                rect[a, 1] = mid
+                rect[b, 0] = mid
+            else:
+                mid = c0 + (c1 - c0) // 2
+                rect[a, 3] = mid
+                rect[b, 2] = mid
+            links[i, 0] = a
+            links[i, 1] = b
+            links[a, 2] = i
+            links[b, 2] = i
+            count += 2
+        else:
+            for r in range(r0, r1):
+                for c in range(c0, c1):
+                    leaf_of[r * width + c] = i
+        i += 1
+    return rect[:count].copy(), links[:count].copy(), leaf_of
+
+
+@njit(cache=True, inline="always")
+def _dominates_row(cn: np.ndarray, a: int, b: int, k: int) -> bool:
+    """Row ``a`` of ``cn`` dominates row ``b`` (weakly better everywhere, strictly somewhere)."""
+    strict = False
+    for c in range(k):
+        x = cn[a, c]
+        y = cn[b, c]
+        if x > y:
+            return False
+        if x < y:
+            strict = True
+    return strict
+
+
+@njit(cache=True)
+def _agg_add(v: int, cn: np.ndarray, amin: np.ndarray, amax: np.ndarray, links: np.ndarray,
+             leaf_of: np.ndarray, k: int) -> None:
+    """Cell ``v`` joined the set whose per-node bounds are ``amin``/``amax``: widen up to the root."""
+    node = leaf_of[v]
+    while node >= 0:
+        changed = False
+        for c in range(k):
+            x = cn[v, c]
+            if x < amin[node, c]:
+                amin[node, c] = x
+                changed = True
+            if x > amax[node, c]:
+                amax[node, c] = x
+                changed = True
+        if not changed:
+            return
+        node = links[node, 2]
+
+
+@njit(cache=True)
+def _agg_remove(v: int, mem: np.ndarray, cn: np.ndarray, amin: np.ndarray, amax: np.ndarray,
+                rect: np.ndarray, links: np.ndarray, leaf_of: np.ndarray, width: int, k: int) -> None:
+    """Cell ``v`` left the set (``mem[v] != 1`` already): recompute the bounds it may have set.
+
+    Nothing changes when ``v`` lies strictly inside its leaf's box; otherwise the leaf is
+    rescanned and its ancestors recombined from their children until one is unchanged.
+    """
+    node = leaf_of[v]
+    inside = True
+    for c in range(k):
+        x = cn[v, c]
+        if x <= amin[node, c] or x >= amax[node, c]:
+            inside = False
+            break
+    if inside:
+        return
+    lo = np.empty(k)
+    hi = np.empty(k)
+    lo[:] = np.inf
+    hi[:] = -np.inf
+    for r in range(rect[node, 0], rect[node, 1]):
+        for col in range(rect[node, 2], rect[node, 3]):
+            u = r * width + col
+            if mem[u] == 1:
+                for c in range(k):
+                    x = cn[u, c]
+                    if x < lo[c]:
+                        lo[c] = x
+                    if x > hi[c]:
+                        hi[c] = x
+    while True:
+        changed = False
+        for c in range(k):
+            if lo[c] != amin[node, c]:
+                amin[node, c] = lo[c]
+                changed = True
+            if hi[c] != amax[node, c]:
+                amax[node, c] = hi[c]
+                changed = True
+        if not changed:
+            return
+        node = links[node, 2]
+        if node < 0:
+            return
+        a = links[node, 0]
+        b = links[node, 1]
+        for c in range(k):
+            lo[c] = min(amin[a, c], amin[b, c])
+            hi[c] = max(amax[a, c], amax[b, c])
+
+
+@njit(cache=True, inline="always")
+def _bound(amin: np.ndarray, node: int, lo: np.ndarray, span: np.ndarray, k: int, mode: int) -> float:
+    """Lower bound of the score over a tree node: the score of its lower corner.
+
+    Rounding is monotone, so ``(m - lo) / span`` summed in the same order as the score is never
+    above the score of a member whose criteria are all ``>= m``. An empty node bounds ``inf``.
+    """
+    if amin[node, 0] == np.inf:
+        return np.inf
+    if mode == MODE_MATLAB:
+        return amin[node, 0]
+    s = 0.0
+    for c in range(k):
+        if span[c] > 0:
+            s += (amin[node, c] - lo[c]) / span[c]
+    return s
+
+
+@njit(cache=True)
+def _select_indexed(cn: np.ndarray, mem: np.ndarray, order_of: np.ndarray, amin: np.ndarray,
+                    amax: np.ndarray, rect: np.ndarray, links: np.ndarray, width: int, k: int,
+                    mode: int, stack_n: np.ndarray, stack_b: np.ndarray) -> int:
+    """Member with the smallest score (ties: smallest ``order_of``), by branch and bound.
+
+    The members are the cells with ``mem == 1`` whose bounds the tree holds in ``amin``/``amax``
+    (the open list for ``astar-norm``, its front otherwise). Scores are those of
+    :func:`_argmin_normalised` over the members, computed the same way (``MODE_MATLAB``: ``g``).
+    Depth first, nearer child first; a node is skipped when its bound exceeds the best score.
+    """
+    lo = np.empty(k)
+    span = np.empty(k)
+    for c in range(k):
+        lo[c] = amin[0, c]
+        span[c] = amax[0, c] - amin[0, c]
+    best = -1
+    best_s = np.inf
+    best_o = 0
+    sp = 0
+    b = _bound(amin, 0, lo, span, k, mode)
+    if b == np.inf:
+        return -1
+    stack_n[0] = 0
+    stack_b[0] = b
+    sp = 1
+    while sp > 0:
+        sp -= 1
+        node = stack_n[sp]
+        if stack_b[sp] > best_s:
+            continue
+        left = links[node, 0]
+        if left < 0:
+            for r in range(rect[node, 0], rect[node, 1]):
+                for col in range(rect[node, 2], rect[node, 3]):
+                    u = r * width + col
+                    if mem[u] != 1:
+                        continue
+                    if mode == MODE_MATLAB:
+                        s = cn[u, 0]
+                    else:
+                        s = 0.0
+                        for c in range(k):
+                            if span[c] > 0:
+                                s += (cn[u, c] - lo[c]) / span[c]
+                    if s < best_s or (s == best_s and order_of[u] < best_o):
+                        best = u
+                        best_s = s
+                        best_o = order_of[u]
+            continue
+        right = links[node, 1]
+        bl = _bound(amin, left, lo, span, k, mode)
+        br = _bound(amin, right, lo, span, k, mode)
+        if bl > br:  # push the farther child first, so that the nearer one is searched first
+            left, right = right, left
+            bl, br = br, bl
+        if br <= best_s and br < np.inf:
+            stack_n[sp] = right
+            stack_b[sp] = br
+            sp += 1
+        if bl <= best_s and bl < np.inf:
+            stack_n[sp] = left
+            stack_b[sp] = bl
+            sp += 1
+    return best
+
+
+@njit(cache=True)
+def _find_dominator(x: int, cn: np.ndarray, state: np.ndarray, omin: np.ndarray, rect: np.ndarray,
+                    links: np.ndarray, width: int, k: int, stack_n: np.ndarray) -> int:
+    """An open cell whose criteria dominate those of ``x``, or -1 (subtrees whose lower corner is
+    above ``x`` in some criterion cannot hold one)."""
+    stack_n[0] = 0
+    sp = 1
+    while sp > 0:
+        sp -= 1
+        node = stack_n[sp]
+        skip = False
+        for c in range(k):
+            if omin[node, c] > cn[x, c]:
+                skip = True
+                break
+        if skip:
+            continue
+        left = links[node, 0]
+        if left < 0:
+            for r in range(rect[node, 0], rect[node, 1]):
+                for col in range(rect[node, 2], rect[node, 3]):
+                    u = r * width + col
+                    if state[u] == 1 and _dominates_row(cn, u, x, k):
+                        return u
+            continue
+        stack_n[sp] = links[node, 1]
+        stack_n[sp + 1] = left
+        sp += 2
+    return -1
+
+
+@njit(cache=True)
+def _dominated_front(x: int, cn: np.ndarray, infront: np.ndarray, fmax: np.ndarray, rect: np.ndarray,
+                     links: np.ndarray, width: int, k: int, stack_n: np.ndarray, out: np.ndarray) -> int:
+    """Front cells dominated by ``x``, written to ``out``; returns their number (subtrees whose
+    upper corner is below ``x`` in some criterion cannot hold one)."""
+    count = 0
+    stack_n[0] = 0
+    sp = 1
+    while sp > 0:
+        sp -= 1
+        node = stack_n[sp]
+        skip = False
+        for c in range(k):
+            if fmax[node, c] < cn[x, c]:
+                skip = True
+                break
+        if skip:
+            continue
+        left = links[node, 0]
+        if left < 0:
+            for r in range(rect[node, 0], rect[node, 1]):
+                for col in range(rect[node, 2], rect[node, 3]):
+                    u = r * width + col
+                    if infront[u] == 1 and _dominates_row(cn, x, u, k):
+                        out[count] = u
+                        count += 1
+            continue
+        stack_n[sp] = links[node, 1]
+        stack_n[sp + 1] = left
+        sp += 2
+    return count
+
+
+@njit(cache=True, inline="always")
+def _link(y: int, w: int, wl: np.ndarray) -> None:
+    """Make ``w`` the witness of ``y``: ``wl[v] = (witness, head, next, prev)`` (doubly linked)."""
+    wl[y, 0] = w
+    h = wl[w, 1]
+    wl[y, 2] = h
+    wl[y, 3] = -1
+    if h >= 0:
+        wl[h, 3] = y
+    wl[w, 1] = y
+
+
+@njit(cache=True, inline="always")
+def _unlink(y: int, wl: np.ndarray) -> None:
+    """Take ``y`` out of its witness's list (if it has one)."""
+    w = wl[y, 0]
+    if w < 0:
+        return
+    p = wl[y, 3]
+    nx = wl[y, 2]
+    if p >= 0:
+        wl[p, 2] = nx
+    else:
+        wl[w, 1] = nx
+    if nx >= 0:
+        wl[nx, 3] = p
+    wl[y, 0] = -1
+
+
+@njit(cache=True)
+def _leave(q: int, keep_front: bool, cn: np.ndarray, state: np.ndarray, infront: np.ndarray,
+           wl: np.ndarray, omin: np.ndarray, omax: np.ndarray, fmin: np.ndarray, fmax: np.ndarray,
+           rect: np.ndarray, links: np.ndarray, leaf_of: np.ndarray, width: int, k: int,
+           stack_n: np.ndarray) -> None:
+    """Open cell ``q`` leaves the open list (``state[q]`` becomes 0; the caller sets the final
+    state). The cells ``q`` witnessed get another witness, or join the front: none of them can
+    dominate a front cell (``q`` would dominate it too), and the dominator search covers every
+    open cell, so the order in which they are re-checked does not matter."""
+    state[q] = 0
+    _agg_remove(q, state, cn, omin, omax, rect, links, leaf_of, width, k)
+    if not keep_front:
+        return
+    if infront[q] == 1:
+        infront[q] = 0
+        _agg_remove(q, infront, cn, fmin, fmax, rect, links, leaf_of, width, k)
+    else:
+        _unlink(q, wl)
+    y = wl[q, 1]
+    wl[q, 1] = -1
+    while y >= 0:
+        nx = wl[y, 2]
+        wl[y, 0] = -1
+        d = _find_dominator(y, cn, state, omin, rect, links, width, k, stack_n)
+        if d >= 0:
+            _link(y, d, wl)
+        else:
+            infront[y] = 1
+            _agg_add(y, cn, fmin, fmax, links, leaf_of, k)
+        y = nx
+
+
+@njit(cache=True)
+def _enter(x: int, keep_front: bool, cn: np.ndarray, state: np.ndarray, infront: np.ndarray,
+           wl: np.ndarray, omin: np.ndarray, omax: np.ndarray, fmin: np.ndarray, fmax: np.ndarray,
+           rect: np.ndarray, links: np.ndarray, leaf_of: np.ndarray, width: int, k: int,
+           stack_n: np.ndarray, out: np.ndarray) -> None:
+    """Cell ``x`` (criteria set, not open) enters the open list, and the front unless an open
+    cell dominates it; the front cells it dominates leave the front with ``x`` as witness."""
+    if keep_front:
+        d = _find_dominator(x, cn, state, omin, rect, links, width, k, stack_n)
+        if d >= 0:
+            _link(x, d, wl)
+        else:
+            cnt = _dominated_front(x, cn, infront, fmax, rect, links, width, k, stack_n, out)
+            for i in range(cnt):
+                f = out[i]
+                infront[f] = 0
+                _agg_remove(f, infront, cn, fmin, fmax, rect, links, leaf_of, width, k)
+                _link(f, x, wl)
+            infront[x] = 1
+            _agg_add(x, cn, fmin, fmax, links, leaf_of, k)
+    state[x] = 1
+    _agg_add(x, cn, omin, omax, links, leaf_of, k)
+
+
+@njit(cache=True)
+def _paper_slice(
+    succ: np.ndarray, step: np.ndarray, h: np.ndarray, e: np.ndarray, s_in: np.ndarray,
+    use_solar: bool, goal: int, mode: int, width: int, rect: np.ndarray, links: np.ndarray,
+    leaf_of: np.ndarray, g: np.ndarray, parent: np.ndarray, state: np.ndarray, infront: np.ndarray,
+    order_of: np.ndarray, cn: np.ndarray, wl: np.ndarray, omin: np.ndarray, omax: np.ndarray,
+    fmin: np.ndarray, fmax: np.ndarray, stack_n: np.ndarray, stack_b: np.ndarray, out: np.ndarray,
+    ints: np.ndarray, budget: int,
+) -> int:
+    """At most ``budget`` expansions of Alg. 1 (see :func:`paper_kernel`); returns a status.
+
+    ``ints = [open count, entry counter, expansions]``.
+    """
+    k = cn.shape[1]
+    keep_front = mode != MODE_NORM
+    m = ints[0]
+    counter = ints[1]
+    expansions = ints[2]
+    status = NO_PATH
+    while m > 0:
+        if budget <= 0:
+            status = RUNNING
+            break
+        if keep_front:
+            q = _select_indexed(cn, infront, order_of, fmin, fmax, rect, links, width, k, mode,
+                                stack_n, stack_b)
+        else:
+            q = _select_indexed(cn, state, order_of, omin, omax, rect, links, width, k, mode,
+                                stack_n, stack_b)
+        _leave(q, keep_front, cn, state, infront, wl, omin, omax, fmin, fmax, rect, links, leaf_of,
+               width, k, stack_n)
+        state[q] = 2
+        m -= 1
+        expansions += 1
+        budget -= 1
+        found = False
+        for d in range(8):
+            j = succ[q, d]
+            if j < 0:
+                continue
+            if j == goal:
+                parent[j] = q
+                found = True
+                break
+            ng = g[q] + step[d]
+            sj = state[j]
+            if sj != 0 and g[j] <= ng:
+                continue  # lines 13-14: same cell open/closed with a cost no larger
+            if sj == 1:
+                _leave(j, keep_front, cn, state, infront, wl, omin, omax, fmin, fmax, rect, links,
+                       leaf_of, width, k, stack_n)
+            else:  # new, or closed and reopened (line 15)
+                counter += 1
+                order_of[j] = counter
+                m += 1
+            g[j] = ng
+            parent[j] = q
+            cn[j, 0] = ng
+            cn[j, 1] = h[j]
+            cn[j, 2] = e[j]
+            if use_solar:
+                cn[j, 3] = s_in[q, d]
+            _enter(j, keep_front, cn, state, infront, wl, omin, omax, fmin, fmax, rect, links,
+                   leaf_of, width, k, stack_n, out)
+        if found:
+            status = FOUND
+            break
+    ints[0] = m
+    ints[1] = counter
+    ints[2] = expansions
+    return status
+
+
+@functools.lru_cache(maxsize=8)
+def _tree(height: int, width: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The spatial tree of a grid shape (built once per shape)."""
+    return build_tree(height, width)
+
+
+class PaperSearch:
+    """State of one run of Alg. 1 on the indexed kernel, advanced in bounded slices.
+
+    Parameters are those of :func:`paper_kernel`; ``height`` defaults to ``n // width``.
+    :meth:`advance` runs at most ``budget`` expansions; :attr:`status` says whether the search
+    has finished (``FOUND``/``NO_PATH``) and :meth:`path` gives the result.
+    """
+
+    def __init__(self, succ: np.ndarray, step: np.ndarray, h: np.ndarray, e: np.ndarray,
+                 s_in: np.ndarray, use_solar: bool, start: int, goal: int, mode: int, width: int) -> None:
+        n = succ.shape[0]
+        self.width = int(width)
+        height = n // self.width
+        self.static = (np.ascontiguousarray(succ), np.ascontiguousarray(step, dtype=np.float64),
+                       np.ascontiguousarray(h, dtype=np.float64), np.ascontiguousarray(e, dtype=np.float64),
+                       np.ascontiguousarray(s_in, dtype=np.float64), bool(use_solar), int(goal), int(mode),
+                       self.width)
+        rect, links, leaf_of = _tree(height, self.width)
+        k = 4 if use_solar else 3
+        nodes = rect.shape[0]
+        self.start, self.goal = int(start), int(goal)
+        self.g = np.empty(n)
+        self.parent = np.empty(n, np.int64)
+        self.state = np.zeros(n, np.int8)  # 0 new, 1 open, 2 closed
+        self.infront = np.zeros(n, np.int8)
+        self.order_of = np.empty(n, np.int64)
+        self.cn = np.empty((n, k))
+        self.wl = np.full((n, 4), -1, np.int32)  # witness, head, next, prev
+        self.omin = np.full((nodes, k), np.inf)
+        self.omax = np.full((nodes, k), -np.inf)
+        keep_front = mode != MODE_NORM
+        fn = nodes if keep_front else 1
+        self.fmin = np.full((fn, k), np.inf)
+        self.fmax = np.full((fn, k), -np.inf)
+        self.tree = (rect, links, leaf_of)
+        self.stack_n = np.empty(256, np.int64)
+        self.stack_b = np.empty(256)
+        self.out = np.empty(n if keep_front else 1, np.int64)
+        self.ints = np.zeros(3, np.int64)
+        self.status = RUNNING
+        if self.start == self.goal:
+            self.status = FOUND
+            return
+        self.g[start] = 0.0
+        self.cn[start, 0] = 0.0
+        self.cn[start, 1] = h[start]
+        self.cn[start, 2] = e[start]
+        if k == 4:
+            self.cn[start, 3] = 0.0
+        self.order_of[start] = 0
+        _enter(self.start, keep_front, self.cn, self.state, self.infront, self.wl, self.omin, self.omax,
+               self.fmin, self.fmax, rect, links, leaf_of, self.width, k, self.stack_n, self.out)
+        self.ints[0] = 1
+
+    @property
+    def expansions(self) -> int:
+        """Expansions so far."""
+        return int(self.ints[2])
+
+    def advance(self, budget: int) -> tuple[bool, int]:
+        """At most ``budget`` expansions; returns ``(finished, expansions so far)``."""
+        if self.status == RUNNING:
+            self.status = _paper_slice(
+                *self.static, *self.tree, self.g, self.parent, self.state, self.infront, self.order_of,
+                self.cn, self.wl, self.omin, self.omax, self.fmin, self.fmax, self.stack_n, self.stack_b,
+                self.out, self.ints, int(budget))
+        return self.status != RUNNING, self.expansions
+
+    def path(self) -> np.ndarray:
+        """Flat path of a finished search (empty when the goal is unreachable)."""
+        if self.status != FOUND:
+            return np.empty(0, np.int64)
+        if self.start == self.goal:
+            return np.array([self.start], np.int64)
+        return trace_back(self.parent, self.start, self.goal)
+
+
+def paper_kernel(
+    succ: np.ndarray, step: np.ndarray, h: np.ndarray, e: np.ndarray, s_in: np.ndarray,
+    use_solar: bool, start: int, goal: int, mode: int, width: int | None = None,
+) -> tuple[np.ndarray, int]:
+    """Alg. 1 with the chosen selection rule on the indexed kernel, run to the end; returns
+    ``(flat path, expansions)``, the same as :func:`reference_kernel` (``width`` defaults to a
+    square grid)."""
+    if width is None:
+        width = int(round(math.sqrt(succ.shape[0])))
+    run = PaperSearch(succ, step, h, e, s_in, use_solar, start, goal, mode, width)
+    while not run.advance(1 << 40)[0]:
+        pass
+    return run.path(), run.expansions
+
+
+@functools.cache
+def _warm_up() -> None:
+    """Compile (or load from the cache) the indexed kernel for the planner's argument types."""
+    succ = np.full((4, 8), -1, np.int32)
+    succ[0, 4], succ[1, 6] = 1, 3
+    for solar in (False, True):
+        for mode in (MODE_NORM, MODE_PO):
+            paper_kernel(succ, np.ones(8), np.zeros(4), np.zeros(4), np.zeros((4, 8)), solar, 0, 3, mode, 2)
+
+
 def criteria_layers(problem: SearchProblem) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
     """The paper's per-cell ``h`` (metres), ``e`` (normalised) and per-move ``s`` criteria."""
     sc = problem.scenario
@@ -334,32 +894,39 @@ def criteria_layers(problem: SearchProblem) -> tuple[np.ndarray, np.ndarray, np.
     return h, e, np.ascontiguousarray(s_in), use_solar
 
 
-def _run(problem: SearchProblem, mode: int) -> SearchOutput:
+def _run(problem: SearchProblem, mode: int, name: str, time_limit_s: float | None,
+         should_stop: Callable[[], bool] | None) -> SearchOutput:
+    check_stop_options(time_limit_s, should_stop)
+    _warm_up()
     h, e, s_in, use_solar = criteria_layers(problem)
     step = step_lengths_m(problem.scenario.costmap.cell_size_m)
-    # A trivial call (start == goal) with the real arrays compiles the specialisation for these
-    # argument types, so that time_s excludes JIT compilation.
-    paper_kernel(problem.tables.succ, step, h, e, s_in, use_solar, problem.start_index,
-                 problem.start_index, mode)
     t0 = time.perf_counter()
-    path, expansions = paper_kernel(problem.tables.succ, step, h, e, s_in, use_solar,
-                                    problem.start_index, problem.goal_index, mode)
+    run = PaperSearch(problem.tables.succ, step, h, e, s_in, use_solar, problem.start_index,
+                      problem.goal_index, mode, problem.width)
+    run_in_slices(run.advance, name, time_limit_s, should_stop)
+    path = run.path()
     elapsed = time.perf_counter() - t0
     paths = [problem.cells(path)] if len(path) else []
     crit = ["g", "h", "e"] + (["s"] if use_solar else [])
-    return SearchOutput(paths, int(expansions), elapsed, {"criteria": crit})
+    return SearchOutput(paths, run.expansions, elapsed, {"criteria": crit})
 
 
-def search_norm(problem: SearchProblem) -> SearchOutput:
-    """``astar-norm``: the paper's baseline (normalise over the whole open list)."""
-    return _run(problem, MODE_NORM)
+def search_norm(problem: SearchProblem, time_limit_s: float | None = None,
+                should_stop: Callable[[], bool] | None = None) -> SearchOutput:
+    """``astar-norm``: the paper's baseline (normalise over the whole open list).
+
+    ``time_limit_s`` / ``should_stop``: see :func:`planner.astar.search`.
+    """
+    return _run(problem, MODE_NORM, "astar-norm", time_limit_s, should_stop)
 
 
-def search_po(problem: SearchProblem) -> SearchOutput:
+def search_po(problem: SearchProblem, time_limit_s: float | None = None,
+              should_stop: Callable[[], bool] | None = None) -> SearchOutput:
     """``astar-po``: the paper's A*-PO (normalise over the open list's Pareto front)."""
-    return _run(problem, MODE_PO)
+    return _run(problem, MODE_PO, "astar-po", time_limit_s, should_stop)
 
 
-def search_po_matlab(problem: SearchProblem) -> SearchOutput:
+def search_po_matlab(problem: SearchProblem, time_limit_s: float | None = None,
+                     should_stop: Callable[[], bool] | None = None) -> SearchOutput:
     """``astar-po-matlab``: ablation reproducing the author's MATLAB code (smallest g on the front)."""
-    return _run(problem, MODE_MATLAB)
+    return _run(problem, MODE_MATLAB, "astar-po-matlab", time_limit_s, should_stop)

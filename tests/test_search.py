@@ -17,6 +17,7 @@ from planner.astar_po import (
     criteria_layers,
     paper_kernel,
     pareto_front,
+    reference_kernel,
     select,
 )
 from planner.grid import step_lengths_m
@@ -118,12 +119,11 @@ def test_incremental_front_matches_recomputed(name: str) -> None:
     problem = prepare(load_scenario(name))
     h, e, s_in, solar = criteria_layers(problem)
     step = step_lengths_m(problem.scenario.costmap.cell_size_m)
-    for mode in (MODE_PO, MODE_MATLAB):
-        a = paper_kernel(problem.tables.succ, step, h, e, s_in, solar, problem.start_index,
-                         problem.goal_index, mode, True)
-        b = paper_kernel(problem.tables.succ, step, h, e, s_in, solar, problem.start_index,
-                         problem.goal_index, mode, False)
-        assert np.array_equal(a[0], b[0]) and a[1] == b[1]
+    args = (problem.tables.succ, step, h, e, s_in, solar, problem.start_index, problem.goal_index)
+    for mode in (MODE_NORM, MODE_PO, MODE_MATLAB):
+        scratch = reference_kernel(*args, mode, False)  # front and normalisation from scratch
+        for a in (reference_kernel(*args, mode, True), paper_kernel(*args, mode, problem.width)):
+            assert np.array_equal(a[0], scratch[0]) and a[1] == scratch[1]
 
 
 def test_paper_goal_test_at_generation_is_not_optimal_but_astar_is() -> None:

@@ -1,0 +1,129 @@
+"""The indexed selection of ``astar-norm``/``astar-po`` (spatial tree, incremental front with
+witnesses, branch and bound) against recomputing the front and the normalisation from scratch."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from helpers import random_scenario
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from planner.astar_po import (
+    MODE_MATLAB,
+    MODE_NORM,
+    MODE_PO,
+    _enter,
+    _leave,
+    _select_indexed,
+    build_tree,
+    criteria_layers,
+    paper_kernel,
+    pareto_front,
+    reference_kernel,
+    select,
+)
+from planner.grid import step_lengths_m
+from planner.plan import prepare
+
+
+class OpenList:
+    """An open list held by the indexed kernel's structures, filled and emptied by hand."""
+
+    def __init__(self, rows: int, cols: int, k: int, mode: int, leaf_cells: int) -> None:
+        n = rows * cols
+        self.width, self.k, self.mode = cols, k, mode
+        self.rect, self.links, self.leaf_of = build_tree(rows, cols, leaf_cells)
+        nodes = self.rect.shape[0]
+        self.state = np.zeros(n, np.int8)
+        self.infront = np.zeros(n, np.int8)
+        self.order_of = np.zeros(n, np.int64)
+        self.cn = np.zeros((n, k))
+        self.wl = np.full((n, 4), -1, np.int32)
+        self.omin, self.omax = np.full((nodes, k), np.inf), np.full((nodes, k), -np.inf)
+        self.fmin, self.fmax = np.full((nodes, k), np.inf), np.full((nodes, k), -np.inf)
+        self.stack_n, self.stack_b, self.out = np.empty(256, np.int64), np.empty(256), np.empty(n, np.int64)
+
+    def _common(self) -> tuple:
+        return (self.mode != MODE_NORM, self.cn, self.state, self.infront, self.wl, self.omin, self.omax,
+                self.fmin, self.fmax, self.rect, self.links, self.leaf_of, self.width, self.k, self.stack_n)
+
+    def enter(self, cell: int, crit: np.ndarray, order: int) -> None:
+        if self.state[cell] == 1:
+            _leave(cell, *self._common())
+        self.cn[cell] = crit
+        self.order_of[cell] = order
+        _enter(cell, *self._common(), self.out)
+
+    def leave(self, cell: int) -> None:
+        _leave(cell, *self._common())
+
+    def select(self) -> int:
+        mem, lo, hi = ((self.state, self.omin, self.omax) if self.mode == MODE_NORM
+                       else (self.infront, self.fmin, self.fmax))
+        return _select_indexed(self.cn, mem, self.order_of, lo, hi, self.rect, self.links, self.width,
+                               self.k, self.mode, self.stack_n, self.stack_b)
+
+
+def test_tree_covers_every_cell_once() -> None:
+    for rows, cols in ((1, 1), (1, 37), (18, 20), (33, 7), (64, 64)):
+        rect, links, leaf_of = build_tree(rows, cols, 16)
+        leaves = np.flatnonzero(links[:, 0] < 0)
+        area = (rect[leaves, 1] - rect[leaves, 0]) * (rect[leaves, 3] - rect[leaves, 2])
+        assert area.sum() == rows * cols and area.max() <= 16
+        cells = np.arange(rows * cols)
+        r, c = cells // cols, cells % cols
+        lr = rect[leaf_of]
+        assert ((lr[:, 0] <= r) & (r < lr[:, 1]) & (lr[:, 2] <= c) & (c < lr[:, 3])).all()
+        assert (links[1:, 2] < np.arange(1, len(links))).all()  # parents before children
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.integers(1, 60), st.integers(3, 4), st.integers(0, 10**6), st.sampled_from([1, 4, 16]),
+       st.sampled_from([MODE_NORM, MODE_PO, MODE_MATLAB]))
+def test_indexed_selection_equals_scratch(m: int, k: int, seed: int, leaf_cells: int, mode: int) -> None:
+    """Random open lists built by a random sequence of entries, re-entries (a cell's criteria
+    change, as when its g improves) and removals; after every step the indexed choice is the one
+    recomputed from scratch, and so are the front and the ranges."""
+    rng = np.random.default_rng(seed)
+    rows, cols = int(rng.integers(1, 12)), int(rng.integers(1, 12))
+    n = rows * cols
+    ol = OpenList(rows, cols, k, mode, leaf_cells)
+    coarse = rng.random() < 0.5  # coarse values: ties and duplicates happen
+    counter = 0
+    for _ in range(m):
+        if (ol.state == 1).any() and rng.random() < 0.3:
+            ol.leave(int(rng.choice(np.flatnonzero(ol.state == 1))))
+        else:
+            cell = int(rng.integers(n))
+            crit = rng.random(k)
+            if coarse:
+                crit = np.round(crit * 4) / 4
+            counter += 1
+            ol.enter(cell, crit, counter if ol.state[cell] != 1 else int(ol.order_of[cell]))
+        cells = np.flatnonzero(ol.state == 1)
+        if not len(cells):
+            assert ol.select() == -1
+            continue
+        crit = ol.cn[cells]
+        front = set(cells[pareto_front(crit)].tolist())
+        if mode != MODE_NORM:
+            assert set(np.flatnonzero(ol.infront == 1).tolist()) == front
+        assert ol.select() == cells[select(crit, ol.order_of[cells], mode)]
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("corner", [False, True])
+def test_whole_searches_equal_the_scratch_kernel(seed: int, corner: bool) -> None:
+    """Same expansions and same path as recomputing front and normalisation at every expansion,
+    on solar (4 criteria) random grids of several shapes."""
+    rows, cols = 14 + 3 * seed, 30 - 2 * seed
+    problem = prepare(random_scenario(rows, cols, 100 + seed, 0.2 + 0.03 * seed), corner_cutting=corner)
+    h, e, s_in, solar = criteria_layers(problem)
+    assert solar
+    step = step_lengths_m(problem.scenario.costmap.cell_size_m)
+    args = (problem.tables.succ, step, h, e, s_in, solar, problem.start_index, problem.goal_index)
+    for mode in (MODE_NORM, MODE_PO, MODE_MATLAB):
+        ref = reference_kernel(*args, mode, False)
+        new = paper_kernel(*args, mode, problem.width)
+        assert new[1] == ref[1] and np.array_equal(new[0], ref[0])
