@@ -401,7 +401,7 @@ def _agg_add(v: int, cn: np.ndarray, amin: np.ndarray, amax: np.ndarray, links: 
     node = leaf_of[v]
     while node >= 0:
         changed = False
-        for c in range(k):
+        for c in range(amin.shape[1]):
             x = cn[v, c]
             if x < amin[node, c]:
                 amin[node, c] = x
@@ -416,30 +416,31 @@ def _agg_add(v: int, cn: np.ndarray, amin: np.ndarray, amax: np.ndarray, links: 
 
 @njit(cache=True)
 def _agg_remove(v: int, mem: np.ndarray, cn: np.ndarray, amin: np.ndarray, amax: np.ndarray,
-                rect: np.ndarray, links: np.ndarray, leaf_of: np.ndarray, width: int, k: int) -> None:
+                rect: np.ndarray, links: np.ndarray, leaf_of: np.ndarray, width: int, scratch: np.ndarray) -> None:
     """Cell ``v`` left the set (``mem[v] != 1`` already): recompute the bounds it may have set.
 
     Nothing changes when ``v`` lies strictly inside its leaf's box; otherwise the leaf is
     rescanned and its ancestors recombined from their children until one is unchanged.
     """
+    kk = amin.shape[1]
     node = leaf_of[v]
     inside = True
-    for c in range(k):
+    for c in range(kk):
         x = cn[v, c]
         if x <= amin[node, c] or x >= amax[node, c]:
             inside = False
             break
     if inside:
         return
-    lo = np.empty(k)
-    hi = np.empty(k)
+    lo = scratch[:kk]
+    hi = scratch[kk : 2 * kk]
     lo[:] = np.inf
     hi[:] = -np.inf
     for r in range(rect[node, 0], rect[node, 1]):
         for col in range(rect[node, 2], rect[node, 3]):
             u = r * width + col
             if mem[u] == 1:
-                for c in range(k):
+                for c in range(kk):
                     x = cn[u, c]
                     if x < lo[c]:
                         lo[c] = x
@@ -447,7 +448,7 @@ def _agg_remove(v: int, mem: np.ndarray, cn: np.ndarray, amin: np.ndarray, amax:
                         hi[c] = x
     while True:
         changed = False
-        for c in range(k):
+        for c in range(kk):
             if lo[c] != amin[node, c]:
                 amin[node, c] = lo[c]
                 changed = True
@@ -461,50 +462,101 @@ def _agg_remove(v: int, mem: np.ndarray, cn: np.ndarray, amin: np.ndarray, amax:
             return
         a = links[node, 0]
         b = links[node, 1]
-        for c in range(k):
+        for c in range(kk):
             lo[c] = min(amin[a, c], amin[b, c])
             hi[c] = max(amax[a, c], amax[b, c])
 
 
-@njit(cache=True, inline="always")
-def _bound(amin: np.ndarray, node: int, lo: np.ndarray, span: np.ndarray, k: int, mode: int) -> float:
-    """Lower bound of the score over a tree node: the score of its lower corner.
+@njit(cache=True)
+def _bound_coefficients(amin: np.ndarray, amax: np.ndarray, lo: np.ndarray, span: np.ndarray, k: int,
+                        mode: int, coef: np.ndarray) -> float:
+    """Coefficients of the linear lower bound of the score over a tree node (see :func:`_bound`):
+    ``coef[:k + 1]`` multiply the node's minima (column ``k`` is ``g + h``), ``coef[k + 1]`` is the
+    constant and the return value the margin that covers rounding.
 
-    Rounding is monotone, so ``(m - lo) / span`` summed in the same order as the score is never
-    above the score of a member whose criteria are all ``>= m``. An empty node bounds ``inf``.
+    With ``w = 1 / span`` and ``lam = min(w_g, w_h)``: ``w_g (g - lo_g) + w_h (h - lo_h) =
+    lam ((g + h) - lo_g - lo_h) + (w_g - lam) (g - lo_g) + (w_h - lam) (h - lo_h)``, each term
+    bounded below by the node's minima (the open list's ``g`` and ``h`` are anti-correlated, so
+    the lower corner alone is loose). The margin is far above the rounding error of the bound and
+    of a score, far below any difference pruning relies on.
     """
-    if amin[node, 0] == np.inf:
-        return np.inf
+    coef[:] = 0.0
     if mode == MODE_MATLAB:
-        return amin[node, 0]
-    s = 0.0
+        coef[0] = 1.0
+        return 0.0
+    w = np.zeros(k)
     for c in range(k):
         if span[c] > 0:
-            s += (amin[node, c] - lo[c]) / span[c]
-    return s
+            w[c] = 1.0 / span[c]
+    lam = min(w[0], w[1])
+    coef[0] = w[0] - lam
+    coef[1] = w[1] - lam
+    coef[k] = lam
+    const = 0.0
+    mag = 0.0
+    for c in range(k):
+        if c >= 2:
+            coef[c] = w[c]
+        const -= w[c] * lo[c]
+        mag += w[c] * max(abs(amin[0, c]), abs(amax[0, c]))
+    coef[k + 1] = const
+    return 1e-9 + 1e-12 * (mag + abs(const))
+
+
+@njit(cache=True, inline="always")
+def _bound(amin: np.ndarray, node: int, coef: np.ndarray, margin: float, k: int) -> float:
+    """Lower bound of the score over a tree node's members (``inf`` for an empty node):
+    ``coef . minima + constant - margin``; never above a member's score as
+    :func:`_select_indexed` computes it (see :func:`_bound_coefficients`)."""
+    if amin[node, 0] == np.inf:
+        return np.inf
+    s = coef[k + 1]
+    for c in range(k + 1):
+        s += coef[c] * amin[node, c]
+    return s - margin
 
 
 @njit(cache=True)
 def _select_indexed(cn: np.ndarray, mem: np.ndarray, order_of: np.ndarray, amin: np.ndarray,
                     amax: np.ndarray, rect: np.ndarray, links: np.ndarray, width: int, k: int,
-                    mode: int, stack_n: np.ndarray, stack_b: np.ndarray) -> int:
+                    mode: int, stack_n: np.ndarray, stack_b: np.ndarray, seeds: np.ndarray,
+                    nseeds: int) -> int:
     """Member with the smallest score (ties: smallest ``order_of``), by branch and bound.
 
     The members are the cells with ``mem == 1`` whose bounds the tree holds in ``amin``/``amax``
     (the open list for ``astar-norm``, its front otherwise). Scores are those of
     :func:`_argmin_normalised` over the members, computed the same way (``MODE_MATLAB``: ``g``).
     Depth first, nearer child first; a node is skipped when its bound exceeds the best score.
+    The members among ``seeds[:nseeds]`` (the cells the last expansion opened: often the next
+    choice) are scored first, so that pruning starts with a good incumbent.
     """
-    lo = np.empty(k)
-    span = np.empty(k)
+    lo = stack_b[-8:-4]
+    span = stack_b[-4:]
+    coef = stack_b[-16:-8]
     for c in range(k):
         lo[c] = amin[0, c]
         span[c] = amax[0, c] - amin[0, c]
+    margin = _bound_coefficients(amin, amax, lo, span, k, mode, coef)
     best = -1
     best_s = np.inf
     best_o = 0
+    for i in range(nseeds):
+        u = seeds[i]
+        if mem[u] != 1:
+            continue
+        if mode == MODE_MATLAB:
+            s = cn[u, 0]
+        else:
+            s = 0.0
+            for c in range(k):
+                if span[c] > 0:
+                    s += (cn[u, c] - lo[c]) / span[c]
+        if s < best_s or (s == best_s and order_of[u] < best_o):
+            best = u
+            best_s = s
+            best_o = order_of[u]
     sp = 0
-    b = _bound(amin, 0, lo, span, k, mode)
+    b = _bound(amin, 0, coef, margin, k)
     if b == np.inf:
         return -1
     stack_n[0] = 0
@@ -525,6 +577,9 @@ def _select_indexed(cn: np.ndarray, mem: np.ndarray, order_of: np.ndarray, amin:
                     if mode == MODE_MATLAB:
                         s = cn[u, 0]
                     else:
+                        s = _bound(cn, u, coef, margin, k)  # cheap filter (no division)
+                        if s > best_s:
+                            continue
                         s = 0.0
                         for c in range(k):
                             if span[c] > 0:
@@ -535,8 +590,8 @@ def _select_indexed(cn: np.ndarray, mem: np.ndarray, order_of: np.ndarray, amin:
                         best_o = order_of[u]
             continue
         right = links[node, 1]
-        bl = _bound(amin, left, lo, span, k, mode)
-        br = _bound(amin, right, lo, span, k, mode)
+        bl = _bound(amin, left, coef, margin, k)
+        br = _bound(amin, right, coef, margin, k)
         if bl > br:  # push the farther child first, so that the nearer one is searched first
             left, right = right, left
             bl, br = br, bl
@@ -562,7 +617,7 @@ def _find_dominator(x: int, cn: np.ndarray, state: np.ndarray, omin: np.ndarray,
         sp -= 1
         node = stack_n[sp]
         skip = False
-        for c in range(k):
+        for c in range(k + 1):  # column k (g + h) prunes too: rounding is monotone
             if omin[node, c] > cn[x, c]:
                 skip = True
                 break
@@ -594,7 +649,7 @@ def _dominated_front(x: int, cn: np.ndarray, infront: np.ndarray, fmax: np.ndarr
         sp -= 1
         node = stack_n[sp]
         skip = False
-        for c in range(k):
+        for c in range(k + 1):  # column k (g + h) prunes too: rounding is monotone
             if fmax[node, c] < cn[x, c]:
                 skip = True
                 break
@@ -648,18 +703,18 @@ def _unlink(y: int, wl: np.ndarray) -> None:
 def _leave(q: int, keep_front: bool, cn: np.ndarray, state: np.ndarray, infront: np.ndarray,
            wl: np.ndarray, omin: np.ndarray, omax: np.ndarray, fmin: np.ndarray, fmax: np.ndarray,
            rect: np.ndarray, links: np.ndarray, leaf_of: np.ndarray, width: int, k: int,
-           stack_n: np.ndarray) -> None:
+           stack_n: np.ndarray, stack_b: np.ndarray) -> None:
     """Open cell ``q`` leaves the open list (``state[q]`` becomes 0; the caller sets the final
     state). The cells ``q`` witnessed get another witness, or join the front: none of them can
     dominate a front cell (``q`` would dominate it too), and the dominator search covers every
     open cell, so the order in which they are re-checked does not matter."""
     state[q] = 0
-    _agg_remove(q, state, cn, omin, omax, rect, links, leaf_of, width, k)
+    _agg_remove(q, state, cn, omin, omax, rect, links, leaf_of, width, stack_b[128:144])
     if not keep_front:
         return
     if infront[q] == 1:
         infront[q] = 0
-        _agg_remove(q, infront, cn, fmin, fmax, rect, links, leaf_of, width, k)
+        _agg_remove(q, infront, cn, fmin, fmax, rect, links, leaf_of, width, stack_b[128:144])
     else:
         _unlink(q, wl)
     y = wl[q, 1]
@@ -680,7 +735,7 @@ def _leave(q: int, keep_front: bool, cn: np.ndarray, state: np.ndarray, infront:
 def _enter(x: int, keep_front: bool, cn: np.ndarray, state: np.ndarray, infront: np.ndarray,
            wl: np.ndarray, omin: np.ndarray, omax: np.ndarray, fmin: np.ndarray, fmax: np.ndarray,
            rect: np.ndarray, links: np.ndarray, leaf_of: np.ndarray, width: int, k: int,
-           stack_n: np.ndarray, out: np.ndarray) -> None:
+           stack_n: np.ndarray, stack_b: np.ndarray, out: np.ndarray) -> None:
     """Cell ``x`` (criteria set, not open) enters the open list, and the front unless an open
     cell dominates it; the front cells it dominates leave the front with ``x`` as witness."""
     if keep_front:
@@ -692,7 +747,7 @@ def _enter(x: int, keep_front: bool, cn: np.ndarray, state: np.ndarray, infront:
             for i in range(cnt):
                 f = out[i]
                 infront[f] = 0
-                _agg_remove(f, infront, cn, fmin, fmax, rect, links, leaf_of, width, k)
+                _agg_remove(f, infront, cn, fmin, fmax, rect, links, leaf_of, width, stack_b[128:144])
                 _link(f, x, wl)
             infront[x] = 1
             _agg_add(x, cn, fmin, fmax, links, leaf_of, k)
@@ -713,24 +768,27 @@ def _paper_slice(
 
     ``ints = [open count, entry counter, expansions]``.
     """
-    k = cn.shape[1]
+    k = cn.shape[1] - 1  # criteria; column k holds g + h for the bounds
     keep_front = mode != MODE_NORM
     m = ints[0]
     counter = ints[1]
     expansions = ints[2]
     status = NO_PATH
+    seeds = np.empty(8, np.int64)
+    nseeds = 0
     while m > 0:
         if budget <= 0:
             status = RUNNING
             break
         if keep_front:
             q = _select_indexed(cn, infront, order_of, fmin, fmax, rect, links, width, k, mode,
-                                stack_n, stack_b)
+                                stack_n, stack_b, seeds, nseeds)
         else:
             q = _select_indexed(cn, state, order_of, omin, omax, rect, links, width, k, mode,
-                                stack_n, stack_b)
+                                stack_n, stack_b, seeds, nseeds)
+        nseeds = 0
         _leave(q, keep_front, cn, state, infront, wl, omin, omax, fmin, fmax, rect, links, leaf_of,
-               width, k, stack_n)
+               width, k, stack_n, stack_b)
         state[q] = 2
         m -= 1
         expansions += 1
@@ -750,7 +808,7 @@ def _paper_slice(
                 continue  # lines 13-14: same cell open/closed with a cost no larger
             if sj == 1:
                 _leave(j, keep_front, cn, state, infront, wl, omin, omax, fmin, fmax, rect, links,
-                       leaf_of, width, k, stack_n)
+                       leaf_of, width, k, stack_n, stack_b)
             else:  # new, or closed and reopened (line 15)
                 counter += 1
                 order_of[j] = counter
@@ -762,8 +820,11 @@ def _paper_slice(
             cn[j, 2] = e[j]
             if use_solar:
                 cn[j, 3] = s_in[q, d]
+            cn[j, k] = ng + h[j]
+            seeds[nseeds] = j
+            nseeds += 1
             _enter(j, keep_front, cn, state, infront, wl, omin, omax, fmin, fmax, rect, links,
-                   leaf_of, width, k, stack_n, out)
+                   leaf_of, width, k, stack_n, stack_b, out)
         if found:
             status = FOUND
             break
@@ -798,6 +859,7 @@ class PaperSearch:
                        self.width)
         rect, links, leaf_of = _tree(height, self.width)
         k = 4 if use_solar else 3
+        kk = k + 1  # column k: g + h (see _bound)
         nodes = rect.shape[0]
         self.start, self.goal = int(start), int(goal)
         self.g = np.empty(n)
@@ -805,17 +867,17 @@ class PaperSearch:
         self.state = np.zeros(n, np.int8)  # 0 new, 1 open, 2 closed
         self.infront = np.zeros(n, np.int8)
         self.order_of = np.empty(n, np.int64)
-        self.cn = np.empty((n, k))
+        self.cn = np.empty((n, kk))
         self.wl = np.full((n, 4), -1, np.int32)  # witness, head, next, prev
-        self.omin = np.full((nodes, k), np.inf)
-        self.omax = np.full((nodes, k), -np.inf)
+        self.omin = np.full((nodes, kk), np.inf)
+        self.omax = np.full((nodes, kk), -np.inf)
         keep_front = mode != MODE_NORM
         fn = nodes if keep_front else 1
-        self.fmin = np.full((fn, k), np.inf)
-        self.fmax = np.full((fn, k), -np.inf)
+        self.fmin = np.full((fn, kk), np.inf)
+        self.fmax = np.full((fn, kk), -np.inf)
         self.tree = (rect, links, leaf_of)
         self.stack_n = np.empty(256, np.int64)
-        self.stack_b = np.empty(256)
+        self.stack_b = np.empty(256)  # [0, 128) DFS stack, [128, 144) scratch, [240, 256) bound coefficients
         self.out = np.empty(n if keep_front else 1, np.int64)
         self.ints = np.zeros(3, np.int64)
         self.status = RUNNING
@@ -828,9 +890,10 @@ class PaperSearch:
         self.cn[start, 2] = e[start]
         if k == 4:
             self.cn[start, 3] = 0.0
+        self.cn[start, k] = h[start]
         self.order_of[start] = 0
         _enter(self.start, keep_front, self.cn, self.state, self.infront, self.wl, self.omin, self.omax,
-               self.fmin, self.fmax, rect, links, leaf_of, self.width, k, self.stack_n, self.out)
+               self.fmin, self.fmax, rect, links, leaf_of, self.width, k, self.stack_n, self.stack_b, self.out)
         self.ints[0] = 1
 
     @property

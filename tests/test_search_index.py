@@ -38,20 +38,23 @@ class OpenList:
         self.state = np.zeros(n, np.int8)
         self.infront = np.zeros(n, np.int8)
         self.order_of = np.zeros(n, np.int64)
-        self.cn = np.zeros((n, k))
+        self.cn = np.zeros((n, k + 1))  # column k: g + h
         self.wl = np.full((n, 4), -1, np.int32)
-        self.omin, self.omax = np.full((nodes, k), np.inf), np.full((nodes, k), -np.inf)
-        self.fmin, self.fmax = np.full((nodes, k), np.inf), np.full((nodes, k), -np.inf)
+        self.omin, self.omax = np.full((nodes, k + 1), np.inf), np.full((nodes, k + 1), -np.inf)
+        self.fmin, self.fmax = np.full((nodes, k + 1), np.inf), np.full((nodes, k + 1), -np.inf)
+        self.seeds = np.arange(min(n, 3), dtype=np.int64)  # any cells: scored first if open
         self.stack_n, self.stack_b, self.out = np.empty(256, np.int64), np.empty(256), np.empty(n, np.int64)
 
     def _common(self) -> tuple:
         return (self.mode != MODE_NORM, self.cn, self.state, self.infront, self.wl, self.omin, self.omax,
-                self.fmin, self.fmax, self.rect, self.links, self.leaf_of, self.width, self.k, self.stack_n)
+                self.fmin, self.fmax, self.rect, self.links, self.leaf_of, self.width, self.k, self.stack_n,
+                self.stack_b)
 
     def enter(self, cell: int, crit: np.ndarray, order: int) -> None:
         if self.state[cell] == 1:
             _leave(cell, *self._common())
-        self.cn[cell] = crit
+        self.cn[cell, : self.k] = crit
+        self.cn[cell, self.k] = crit[0] + crit[1]
         self.order_of[cell] = order
         _enter(cell, *self._common(), self.out)
 
@@ -62,7 +65,7 @@ class OpenList:
         mem, lo, hi = ((self.state, self.omin, self.omax) if self.mode == MODE_NORM
                        else (self.infront, self.fmin, self.fmax))
         return _select_indexed(self.cn, mem, self.order_of, lo, hi, self.rect, self.links, self.width,
-                               self.k, self.mode, self.stack_n, self.stack_b)
+                               self.k, self.mode, self.stack_n, self.stack_b, self.seeds, len(self.seeds))
 
 
 def test_tree_covers_every_cell_once() -> None:
@@ -105,7 +108,7 @@ def test_indexed_selection_equals_scratch(m: int, k: int, seed: int, leaf_cells:
         if not len(cells):
             assert ol.select() == -1
             continue
-        crit = ol.cn[cells]
+        crit = ol.cn[cells, :k]
         front = set(cells[pareto_front(crit)].tolist())
         if mode != MODE_NORM:
             assert set(np.flatnonzero(ol.infront == 1).tolist()) == front
