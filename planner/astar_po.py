@@ -396,41 +396,52 @@ def _dominates_row(cn: np.ndarray, a: int, b: int, k: int) -> bool:
 
 @njit(cache=True)
 def _agg_add(v: int, cn: np.ndarray, amin: np.ndarray, amax: np.ndarray, links: np.ndarray,
-             leaf_of: np.ndarray, k: int) -> None:
-    """Cell ``v`` joined the set whose per-node bounds are ``amin``/``amax``: widen up to the root."""
+             leaf_of: np.ndarray, with_max: bool = True) -> None:
+    """Cell ``v`` joined the set whose per-node bounds are ``amin``/``amax``: widen them up to the
+    root; a column that does not change at a node does not change above it either."""
+    kk = amin.shape[1]
     node = leaf_of[v]
+    lo_mask = (1 << kk) - 1
+    hi_mask = lo_mask if with_max else 0
     while node >= 0:
-        changed = False
-        for c in range(amin.shape[1]):
+        for c in range(kk):
             x = cn[v, c]
-            if x < amin[node, c]:
-                amin[node, c] = x
-                changed = True
-            if x > amax[node, c]:
-                amax[node, c] = x
-                changed = True
-        if not changed:
+            if (lo_mask >> c) & 1:
+                if x < amin[node, c]:
+                    amin[node, c] = x
+                else:
+                    lo_mask &= ~(1 << c)
+            if (hi_mask >> c) & 1:
+                if x > amax[node, c]:
+                    amax[node, c] = x
+                else:
+                    hi_mask &= ~(1 << c)
+        if lo_mask == 0 and hi_mask == 0:
             return
         node = links[node, 2]
 
 
 @njit(cache=True)
 def _agg_remove(v: int, mem: np.ndarray, cn: np.ndarray, amin: np.ndarray, amax: np.ndarray,
-                rect: np.ndarray, links: np.ndarray, leaf_of: np.ndarray, width: int, scratch: np.ndarray) -> None:
+                rect: np.ndarray, links: np.ndarray, leaf_of: np.ndarray, width: int, scratch: np.ndarray,
+                with_max: bool = True) -> None:
     """Cell ``v`` left the set (``mem[v] != 1`` already): recompute the bounds it may have set.
 
-    Nothing changes when ``v`` lies strictly inside its leaf's box; otherwise the leaf is
-    rescanned and its ancestors recombined from their children until one is unchanged.
+    Only the columns where ``v`` attains its leaf's bound can change (none: nothing to do); the
+    leaf is rescanned for them, and each ancestor recombines them from its two children until
+    none changes.
     """
     kk = amin.shape[1]
     node = leaf_of[v]
-    inside = True
+    lo_mask = 0
+    hi_mask = 0
     for c in range(kk):
         x = cn[v, c]
-        if x <= amin[node, c] or x >= amax[node, c]:
-            inside = False
-            break
-    if inside:
+        if x <= amin[node, c]:
+            lo_mask |= 1 << c
+        if with_max and x >= amax[node, c]:
+            hi_mask |= 1 << c
+    if lo_mask == 0 and hi_mask == 0:
         return
     lo = scratch[:kk]
     hi = scratch[kk : 2 * kk]
@@ -447,15 +458,18 @@ def _agg_remove(v: int, mem: np.ndarray, cn: np.ndarray, amin: np.ndarray, amax:
                     if x > hi[c]:
                         hi[c] = x
     while True:
-        changed = False
         for c in range(kk):
-            if lo[c] != amin[node, c]:
-                amin[node, c] = lo[c]
-                changed = True
-            if hi[c] != amax[node, c]:
-                amax[node, c] = hi[c]
-                changed = True
-        if not changed:
+            if (lo_mask >> c) & 1:
+                if lo[c] != amin[node, c]:
+                    amin[node, c] = lo[c]
+                else:
+                    lo_mask &= ~(1 << c)
+            if (hi_mask >> c) & 1:
+                if hi[c] != amax[node, c]:
+                    amax[node, c] = hi[c]
+                else:
+                    hi_mask &= ~(1 << c)
+        if lo_mask == 0 and hi_mask == 0:
             return
         node = links[node, 2]
         if node < 0:
@@ -463,8 +477,10 @@ def _agg_remove(v: int, mem: np.ndarray, cn: np.ndarray, amin: np.ndarray, amax:
         a = links[node, 0]
         b = links[node, 1]
         for c in range(kk):
-            lo[c] = min(amin[a, c], amin[b, c])
-            hi[c] = max(amax[a, c], amax[b, c])
+            if (lo_mask >> c) & 1:
+                lo[c] = min(amin[a, c], amin[b, c])
+            if (hi_mask >> c) & 1:
+                hi[c] = max(amax[a, c], amax[b, c])
 
 
 @njit(cache=True)
@@ -609,8 +625,24 @@ def _select_indexed(cn: np.ndarray, mem: np.ndarray, order_of: np.ndarray, amin:
 @njit(cache=True)
 def _find_dominator(x: int, cn: np.ndarray, state: np.ndarray, omin: np.ndarray, rect: np.ndarray,
                     links: np.ndarray, width: int, k: int, stack_n: np.ndarray) -> int:
-    """An open cell whose criteria dominate those of ``x``, or -1 (subtrees whose lower corner is
-    above ``x`` in some criterion cannot hold one)."""
+    """A member (``state == 1``; the front) whose criteria dominate those of ``x``, or -1
+    (``omin``: the members' per-node lower bounds; subtrees whose lower corner is
+    above ``x`` in some criterion cannot hold one). The 8 neighbours of ``x`` are tried first:
+    on a grid they are the likeliest dominators (similar ``h`` and ``e``, often a smaller ``g``)."""
+    height = state.shape[0] // width
+    xr = x // width
+    xc = x - xr * width
+    for dr in range(-1, 2):
+        r = xr + dr
+        if r < 0 or r >= height:
+            continue
+        for dc in range(-1, 2):
+            col = xc + dc
+            if col < 0 or col >= width or (dr == 0 and dc == 0):
+                continue
+            u = r * width + col
+            if state[u] == 1 and _dominates_row(cn, u, x, k):
+                return u
     stack_n[0] = 0
     sp = 1
     while sp > 0:
@@ -699,36 +731,59 @@ def _unlink(y: int, wl: np.ndarray) -> None:
     wl[y, 0] = -1
 
 
+@njit(cache=True, inline="always")
+def _lex_less(cn: np.ndarray, a: int, b: int, k: int) -> bool:
+    """Criteria of ``a`` lexicographically before those of ``b`` (a dominator always is)."""
+    for c in range(k):
+        if cn[a, c] != cn[b, c]:
+            return cn[a, c] < cn[b, c]
+    return False
+
+
 @njit(cache=True)
 def _leave(q: int, keep_front: bool, cn: np.ndarray, state: np.ndarray, infront: np.ndarray,
            wl: np.ndarray, omin: np.ndarray, omax: np.ndarray, fmin: np.ndarray, fmax: np.ndarray,
            rect: np.ndarray, links: np.ndarray, leaf_of: np.ndarray, width: int, k: int,
-           stack_n: np.ndarray, stack_b: np.ndarray) -> None:
-    """Open cell ``q`` leaves the open list (``state[q]`` becomes 0; the caller sets the final
-    state). The cells ``q`` witnessed get another witness, or join the front: none of them can
-    dominate a front cell (``q`` would dominate it too), and the dominator search covers every
-    open cell, so the order in which they are re-checked does not matter."""
+           stack_n: np.ndarray, stack_b: np.ndarray, out: np.ndarray) -> None:
+    """Open cell ``q`` leaves the open list (``state[q]`` becomes 0; the caller sets the final state).
+
+    ``astar-norm`` keeps the open list's bounds; the front rules keep only the front's. The cells
+    ``q`` witnessed are re-checked in lexicographic order of their criteria, each against the
+    front: a cell dominated by some open cell is dominated by a front cell, and a witnessed cell
+    that belongs to the new front and dominates another comes before it in that order, so it
+    is already on the front when the other is checked. None of them can dominate a cell already
+    on the front (``q`` would dominate it too).
+    """
     state[q] = 0
-    _agg_remove(q, state, cn, omin, omax, rect, links, leaf_of, width, stack_b[128:144])
     if not keep_front:
+        _agg_remove(q, state, cn, omin, omax, rect, links, leaf_of, width, stack_b[128:144])
         return
     if infront[q] == 1:
         infront[q] = 0
         _agg_remove(q, infront, cn, fmin, fmax, rect, links, leaf_of, width, stack_b[128:144])
     else:
         _unlink(q, wl)
+    cnt = 0
     y = wl[q, 1]
     wl[q, 1] = -1
-    while y >= 0:
+    while y >= 0:  # collect, insertion-sorted lexicographically (the lists are short)
         nx = wl[y, 2]
         wl[y, 0] = -1
-        d = _find_dominator(y, cn, state, omin, rect, links, width, k, stack_n)
+        i = cnt
+        while i > 0 and _lex_less(cn, y, out[i - 1], k):
+            out[i] = out[i - 1]
+            i -= 1
+        out[i] = y
+        cnt += 1
+        y = nx
+    for i in range(cnt):
+        y = out[i]
+        d = _find_dominator(y, cn, infront, fmin, rect, links, width, k, stack_n)
         if d >= 0:
             _link(y, d, wl)
         else:
             infront[y] = 1
-            _agg_add(y, cn, fmin, fmax, links, leaf_of, k)
-        y = nx
+            _agg_add(y, cn, fmin, fmax, links, leaf_of)
 
 
 @njit(cache=True)
@@ -736,23 +791,24 @@ def _enter(x: int, keep_front: bool, cn: np.ndarray, state: np.ndarray, infront:
            wl: np.ndarray, omin: np.ndarray, omax: np.ndarray, fmin: np.ndarray, fmax: np.ndarray,
            rect: np.ndarray, links: np.ndarray, leaf_of: np.ndarray, width: int, k: int,
            stack_n: np.ndarray, stack_b: np.ndarray, out: np.ndarray) -> None:
-    """Cell ``x`` (criteria set, not open) enters the open list, and the front unless an open
+    """Cell ``x`` (criteria set, not open) enters the open list, and the front unless a front
     cell dominates it; the front cells it dominates leave the front with ``x`` as witness."""
-    if keep_front:
-        d = _find_dominator(x, cn, state, omin, rect, links, width, k, stack_n)
-        if d >= 0:
-            _link(x, d, wl)
-        else:
-            cnt = _dominated_front(x, cn, infront, fmax, rect, links, width, k, stack_n, out)
-            for i in range(cnt):
-                f = out[i]
-                infront[f] = 0
-                _agg_remove(f, infront, cn, fmin, fmax, rect, links, leaf_of, width, stack_b[128:144])
-                _link(f, x, wl)
-            infront[x] = 1
-            _agg_add(x, cn, fmin, fmax, links, leaf_of, k)
     state[x] = 1
-    _agg_add(x, cn, omin, omax, links, leaf_of, k)
+    if not keep_front:
+        _agg_add(x, cn, omin, omax, links, leaf_of)
+        return
+    d = _find_dominator(x, cn, infront, fmin, rect, links, width, k, stack_n)
+    if d >= 0:
+        _link(x, d, wl)
+        return
+    cnt = _dominated_front(x, cn, infront, fmax, rect, links, width, k, stack_n, out)
+    for i in range(cnt):
+        f = out[i]
+        infront[f] = 0
+        _agg_remove(f, infront, cn, fmin, fmax, rect, links, leaf_of, width, stack_b[128:144])
+        _link(f, x, wl)
+    infront[x] = 1
+    _agg_add(x, cn, fmin, fmax, links, leaf_of)
 
 
 @njit(cache=True)
@@ -788,7 +844,7 @@ def _paper_slice(
                                 stack_n, stack_b, seeds, nseeds)
         nseeds = 0
         _leave(q, keep_front, cn, state, infront, wl, omin, omax, fmin, fmax, rect, links, leaf_of,
-               width, k, stack_n, stack_b)
+               width, k, stack_n, stack_b, out)
         state[q] = 2
         m -= 1
         expansions += 1
@@ -808,7 +864,7 @@ def _paper_slice(
                 continue  # lines 13-14: same cell open/closed with a cost no larger
             if sj == 1:
                 _leave(j, keep_front, cn, state, infront, wl, omin, omax, fmin, fmax, rect, links,
-                       leaf_of, width, k, stack_n, stack_b)
+                       leaf_of, width, k, stack_n, stack_b, out)
             else:  # new, or closed and reopened (line 15)
                 counter += 1
                 order_of[j] = counter
@@ -869,16 +925,17 @@ class PaperSearch:
         self.order_of = np.empty(n, np.int64)
         self.cn = np.empty((n, kk))
         self.wl = np.full((n, 4), -1, np.int32)  # witness, head, next, prev
-        self.omin = np.full((nodes, kk), np.inf)
-        self.omax = np.full((nodes, kk), -np.inf)
         keep_front = mode != MODE_NORM
+        on = 1 if keep_front else nodes  # bounds of the open list (astar-norm) or of the front
+        self.omin = np.full((on, kk), np.inf)
+        self.omax = np.full((on, kk), -np.inf)
         fn = nodes if keep_front else 1
         self.fmin = np.full((fn, kk), np.inf)
         self.fmax = np.full((fn, kk), -np.inf)
         self.tree = (rect, links, leaf_of)
         self.stack_n = np.empty(256, np.int64)
         self.stack_b = np.empty(256)  # [0, 128) DFS stack, [128, 144) scratch, [240, 256) bound coefficients
-        self.out = np.empty(n if keep_front else 1, np.int64)
+        self.out = np.empty(n if keep_front else 1, np.int64)  # scratch list of cells
         self.ints = np.zeros(3, np.int64)
         self.status = RUNNING
         if self.start == self.goal:

@@ -52,14 +52,14 @@ class OpenList:
 
     def enter(self, cell: int, crit: np.ndarray, order: int) -> None:
         if self.state[cell] == 1:
-            _leave(cell, *self._common())
+            _leave(cell, *self._common(), self.out)
         self.cn[cell, : self.k] = crit
         self.cn[cell, self.k] = crit[0] + crit[1]
         self.order_of[cell] = order
         _enter(cell, *self._common(), self.out)
 
     def leave(self, cell: int) -> None:
-        _leave(cell, *self._common())
+        _leave(cell, *self._common(), self.out)
 
     def select(self) -> int:
         mem, lo, hi = ((self.state, self.omin, self.omax) if self.mode == MODE_NORM
