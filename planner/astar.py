@@ -335,9 +335,10 @@ class AStarWorkspace:
         status = [RUNNING]
 
         def one_slice(budget: int) -> tuple[bool, int]:
+            end = int(self.ints[1]) + budget
             while True:
-                status[0] = _astar_slice(self.mask, self.deltas, self.rec, self.parent, self.heap,
-                                         self.ints, step, goal, self.width, cell, diag_m1, budget)
+                status[0] = _astar_slice(self.mask, self.deltas, self.rec, self.parent, self.heap, self.ints,
+                                         step, goal, self.width, cell, diag_m1, end - int(self.ints[1]))
                 if status[0] != GROW:
                     return status[0] != RUNNING, int(self.ints[1])
                 grown = np.empty((2 * self.heap.shape[0], 3))

@@ -27,6 +27,44 @@ All three share the search skeleton of the paper's Alg. 1, kept faithfully:
 Since a node minimising a positively weighted sum is always non-dominated, and a min-max shift
 does not move an argmin, ``astar-norm`` and ``astar-po`` differ only through the normalisation
 ranges (whole open list versus front); both pick a node on the front at every step.
+
+**The indexed kernel** (:class:`PaperSearch`, :func:`paper_kernel`) makes exactly the choices of
+recomputing the front and the normalisation from scratch (:func:`reference_kernel` with
+``incremental=False``, the original kernel; tests compare both on random open lists and whole
+searches, and fixtures recorded from the original kernel pin expansions and paths):
+
+* A **static k-d tree over the grid** (:func:`build_tree`, leaves of at most 16 cells) holds, per
+  node, the minimum and maximum of every criterion and of ``g + h`` over the members below it:
+  the open list (``astar-norm``) or its Pareto front (the front rules). Entering a member widens
+  the bounds up to the root; leaving rescans one leaf and recombines only the columns the
+  member attained, stopping at the first ancestor that does not change.
+* **Ranges** are the root's bounds (exact min/max, so the scores are bit-identical).
+* **Selection** is branch and bound: depth first, nearer child first, a node pruned when a linear
+  lower bound of the score over it (from its minima; see :func:`_bound_coefficients`, a rounding
+  margin keeps it below the exact float score) exceeds the best score so far; the cells the last
+  expansion opened are scored first. The score of a candidate is computed exactly as before
+  (``sum((x - lo) / span)`` in criterion order), ties to the earliest entry.
+* **Front** (``astar-po``, ``astar-po-matlab``): every open cell off the front has a *witness*, a
+  front cell that dominated it when checked, and sits in its witness's doubly linked list.
+  A new or improved cell is checked against the front (its 8 neighbours first, then a tree search
+  for a front cell whose bounds allow dominance); if none dominates it, it joins the front and
+  the front cells it dominates (tree search on the upper bounds) leave with it as witness. When a
+  cell leaves, only the cells in its list are re-checked, in lexicographic order.
+
+Complexity per expansion (``m`` open cells, ``F`` front cells, ``n`` grid cells): bound updates
+``O(k log n)`` worst case, usually a few levels; selection and dominance queries visit the tree
+nodes whose bounds cannot be ruled out, ``O(log n)`` when the bounds separate the members and
+``O(m)`` (resp. ``O(F)``) at worst; the previous kernel was ``Theta(m)`` for ``astar-norm``
+(``Theta(m k)`` copy and scan per expansion) and ``Theta(m + F)`` for ``astar-po``. Measured
+(``benchmarks/bench_scale.py``): about 80 tree nodes and 10 leaves per selection with ~700-2000
+open cells on the 1000x1000 goal map; the bounds are loose where the open list's scores are close
+(the frontier of these searches is nearly level in ``g + h``) and where ``s`` varies from cell to
+cell (it depends on the heading of the move), so the cost per expansion still grows slowly with
+the open list.
+
+**Stopping.** The searches run in slices (:func:`planner.astar.run_in_slices`): ``time_limit_s``
+and ``should_stop`` are checked, and Ctrl-C answered, about every 0.05 s; a stopped search raises
+:class:`planner.errors.SearchStopped`.
 """
 
 from __future__ import annotations

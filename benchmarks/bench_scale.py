@@ -1,0 +1,202 @@
+"""How the searches scale with the map: time, expansions and peak memory per size, growth exponents.
+
+Maps: the ``mars`` generator (:func:`planner.scenarios.mars`, the same terrain recipe, 30 % rocks,
+slope limit, solar criterion) at 100^2, 250^2, 500^2 and 1000^2 cells (2000^2 with ``--big``: the
+generator's crater step alone takes minutes there). Algorithms: ``astar``, ``astar-norm``,
+``astar-po`` and ``pareto`` on (length, climb) through :func:`planner.plan.plan`.
+
+Per size and algorithm it prints the search time (``time_s``: search only, JIT excluded), the
+expansions, the time per expansion and the peak resident memory the call added (VmHWM after
+resetting it through ``/proc/self/clear_refs``; ``n/a`` where the kernel does not allow that).
+Then, per algorithm, the growth exponents ``b`` of ``time ~ cells^b`` and ``expansions ~ cells^b``
+(least squares on log-log), and a figure of time against cells (``--out``, default
+``logs/bench_scale.png``).
+
+Goals, printed as ratios in the same run (the machine is shared: ratios against a peer measured
+in the same run, never absolute times):
+
+* on the 1000x1000 map of the issue (``rng.random((1000, 1000)) < .2`` with
+  ``np.random.default_rng(1)``, corners free, elevation ``2 sin(x/37) + 1.5 cos(y/53)``, 1 m cells,
+  corner rule on): ``astar-norm`` and ``astar-po`` finish, and their time per expansion is at most
+  3x that of ``astar`` on the same map;
+* growth of total time with cells no worse than growth of expansions (exponent difference at most
+  0.1, the noise of a shared machine);
+* ``astar-po`` / ``astar-norm`` at most 1.2 on ``mars`` at sun azimuth 70 and 250 deg (best of 5,
+  as ``benchmarks/bench_astar_po.py``).
+
+Run: ``python -m benchmarks.bench_scale [--big] [--sizes 100 250] [--out logs/scale.png]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from planner.errors import FrontTooLarge, SearchStopped
+from planner.plan import plan, prepare
+from planner.scenarios import from_arrays, load_scenario, mars
+
+ALGORITHMS = ("astar", "astar-norm", "astar-po", "pareto")
+OPTIONS = {"pareto": {"objectives": ("length", "climb")}}
+
+
+def _status_kib(key: str) -> int | None:
+    try:
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith(key + ":"):
+                    return int(line.split()[1])
+    except OSError:
+        return None
+    return None
+
+
+def _reset_peak() -> bool:
+    try:
+        with open("/proc/self/clear_refs", "w") as fh:
+            fh.write("5")
+        return True
+    except OSError:
+        return False
+
+
+def goal_map(n: int = 1000):  # noqa: ANN201
+    """The issue's map: 20 % random rocks (seed 1), free corners, smooth elevation, 1 m cells."""
+    rng = np.random.default_rng(1)
+    o = rng.random((n, n)) < 0.2
+    o[0, 0] = o[-1, -1] = False
+    yy, xx = np.mgrid[0:n, 0:n].astype(float)
+    return from_arrays("goal", o, 2 * np.sin(xx / 37) + 1.5 * np.cos(yy / 53), 1.0, slope_limit=False)
+
+
+def measure(problem, algorithm: str, time_limit_s: float | None) -> dict:  # noqa: ANN001
+    """One search: time, expansions, peak added memory (MiB), outcome."""
+    opts = dict(OPTIONS.get(algorithm, {}))
+    if algorithm != "pareto" and time_limit_s:
+        opts["time_limit_s"] = time_limit_s
+    peak_ok = _reset_peak()
+    rss0 = _status_kib("VmRSS")
+    t0 = time.perf_counter()
+    try:
+        res = plan(problem, algorithm, **opts)
+        out = {"time_s": res.time_s, "expansions": res.expansions, "outcome": "found" if res.found else "no path",
+               "paths": len(res.paths)}
+    except SearchStopped as exc:
+        out = {"time_s": exc.elapsed_s, "expansions": exc.expansions, "outcome": "stopped", "paths": 0}
+    except FrontTooLarge as exc:
+        out = {"time_s": time.perf_counter() - t0, "expansions": 0, "outcome": f"front too large: {exc}",
+               "paths": 0}
+    hwm = _status_kib("VmHWM")
+    out["peak_mib"] = (hwm - rss0) / 1024 if (peak_ok and hwm is not None and rss0 is not None) else math.nan
+    return out
+
+
+def exponent(cells: list[int], values: list[float]) -> float:
+    """Least-squares slope of log(value) against log(cells)."""
+    x = np.log(np.asarray(cells, float))
+    y = np.log(np.maximum(np.asarray(values, float), 1e-12))
+    return float(np.polyfit(x, y, 1)[0]) if len(x) >= 2 else math.nan
+
+
+def main() -> None:
+    """Run the benchmark, print the table, the exponents and the goals, save the figure."""
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--sizes", type=int, nargs="+", default=[100, 250, 500, 1000])
+    ap.add_argument("--big", action="store_true", help="add 2000x2000 (slow map generation)")
+    ap.add_argument("--algorithms", nargs="+", default=list(ALGORITHMS), choices=ALGORITHMS)
+    ap.add_argument("--time-limit", type=float, default=600.0, help="per single-path search, seconds")
+    ap.add_argument("--out", type=Path, default=Path("logs/bench_scale.png"))
+    ap.add_argument("--no-goals", action="store_true", help="skip the goal runs")
+    ap.add_argument("--repeat", type=int, default=5, help="best of N for the mars po/norm ratio")
+    args = ap.parse_args()
+    sizes = sorted(set(args.sizes + ([2000] if args.big else [])))
+
+    warm = prepare(load_scenario("mars"))
+    for a in args.algorithms:  # JIT compilation (or cache loading) before anything is timed
+        plan(warm, a, **OPTIONS.get(a, {}))
+
+    rows: dict[str, list[tuple[int, dict]]] = {a: [] for a in args.algorithms}
+    print(f"{'cells':>9} {'algorithm':>11} {'time s':>9} {'expansions':>11} {'ns/exp':>8} {'peak MiB':>9}  outcome")
+    for n in sizes:
+        t0 = time.perf_counter()
+        problem = prepare(mars(shape=(n, n)))
+        print(f"# mars {n}x{n}: map and tables in {time.perf_counter() - t0:.1f} s", flush=True)
+        for a in args.algorithms:
+            r = measure(problem, a, args.time_limit)
+            rows[a].append((n * n, r))
+            per = r["time_s"] / r["expansions"] * 1e9 if r["expansions"] else math.nan
+            print(f"{n * n:>9} {a:>11} {r['time_s']:>9.3f} {r['expansions']:>11} {per:>8.0f} "
+                  f"{r['peak_mib']:>9.1f}  {r['outcome']}", flush=True)
+        del problem
+
+    print("\ngrowth exponents b (value ~ cells^b), fitted over", ", ".join(f"{n}^2" for n in sizes))
+    growth_ok = {}
+    for a, rs in rows.items():
+        done = [(c, r) for c, r in rs if r["outcome"] == "found"]
+        if len(done) < 2:
+            print(f"  {a:>11}: too few finished runs")
+            continue
+        bt = exponent([c for c, _ in done], [r["time_s"] for _, r in done])
+        be = exponent([c for c, _ in done], [r["expansions"] for _, r in done])
+        bm = exponent([c for c, _ in done], [max(r["peak_mib"], 1e-3) for _, r in done])
+        growth_ok[a] = bt <= be + 0.1
+        print(f"  {a:>11}: time {bt:5.2f}   expansions {be:5.2f}   time per expansion {bt - be:+5.2f}   "
+              f"peak memory {bm:5.2f}")
+
+    _figure(rows, args.out)
+
+    if args.no_goals:
+        return
+    print("\ngoals")
+    gp = prepare(goal_map(1000), corner_cutting=False)
+    goal = {a: measure(gp, a, args.time_limit) for a in ("astar", "astar-norm", "astar-po")}
+    base = goal["astar"]["time_s"] / goal["astar"]["expansions"]
+    for a in ("astar", "astar-norm", "astar-po"):
+        r = goal[a]
+        per = r["time_s"] / r["expansions"]
+        print(f"  1000x1000 goal map {a:>10}: {r['outcome']}, {r['expansions']} expansions, {r['time_s']:.2f} s, "
+              f"{per * 1e9:.0f} ns/expansion, {per / base:.2f}x astar's" + (
+                  "" if a == "astar" else f"  -> {'met' if r['outcome'] == 'found' and per / base <= 3 else 'NOT met'}"
+                  " (finish, <= 3x)"))
+    for a, ok in growth_ok.items():
+        print(f"  growth of time no worse than growth of expansions, {a:>11}: {'met' if ok else 'NOT met'}")
+    for az in (70.0, 250.0):
+        problem = prepare(load_scenario("mars", sun_azimuth_deg=az))
+        t = {}
+        for a in ("astar-norm", "astar-po"):
+            plan(problem, a)
+            t[a] = min(plan(problem, a).time_s for _ in range(args.repeat))
+        ratio = t["astar-po"] / t["astar-norm"]
+        print(f"  mars az {az:5.1f}: astar-po / astar-norm = {ratio:.2f}  -> {'met' if ratio <= 1.2 else 'NOT met'}"
+              " (<= 1.2)")
+
+
+def _figure(rows: dict, out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    for a, rs in rows.items():
+        done = [(c, r["time_s"]) for c, r in rs if r["outcome"] == "found"]
+        if done:
+            ax.loglog(*zip(*done, strict=True), marker="o", label=a)
+    ax.set_xlabel("cells")
+    ax.set_ylabel("search time (s)")
+    ax.set_title("Search time against map size (mars generator)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    print(f"figure: {out}")
+
+
+if __name__ == "__main__":
+    main()
