@@ -6,8 +6,10 @@ generator's crater step alone takes minutes there). Algorithms: ``astar``, ``ast
 ``astar-po`` and ``pareto`` on (length, climb) through :func:`planner.plan.plan`.
 
 Per size and algorithm it prints the search time (``time_s``: search only, JIT excluded), the
-expansions, the time per expansion and the peak resident memory the call added (VmHWM after
-resetting it through ``/proc/self/clear_refs``; ``n/a`` where the kernel does not allow that).
+expansions, the time per expansion and the peak memory the call added: the larger of the
+tracemalloc peak (NumPy arrays) and the rise of the resident-set high-water mark (VmHWM, reset
+through ``/proc/self/clear_refs``; allocations inside numba kernels), with glibc's mmap threshold
+pinned at 128 KiB so that freed arrays leave the resident set (``nan`` where neither is available).
 Then, per algorithm, the growth exponents ``b`` of ``time ~ cells^b`` and ``expansions ~ cells^b``
 (least squares on log-log), and a figure of time against cells (``--out``, default
 ``logs/bench_scale.png``).
@@ -73,13 +75,26 @@ def goal_map(n: int = 1000):  # noqa: ANN201
     return from_arrays("goal", o, 2 * np.sin(xx / 37) + 1.5 * np.cos(yy / 53), 1.0, slope_limit=False)
 
 
+def _pin_mmap_threshold() -> None:
+    """Large allocations through mmap, so that a freed array leaves the resident set (glibc)."""
+    try:
+        import ctypes
+
+        ctypes.CDLL("libc.so.6").mallopt(-3, 128 * 1024)  # M_MMAP_THRESHOLD
+    except (OSError, AttributeError):
+        pass
+
+
 def measure(problem, algorithm: str, time_limit_s: float | None) -> dict:  # noqa: ANN001
     """One search: time, expansions, peak added memory (MiB), outcome."""
+    import tracemalloc
+
     opts = dict(OPTIONS.get(algorithm, {}))
     if algorithm != "pareto" and time_limit_s:
         opts["time_limit_s"] = time_limit_s
     peak_ok = _reset_peak()
     rss0 = _status_kib("VmRSS")
+    tracemalloc.start()
     t0 = time.perf_counter()
     try:
         res = plan(problem, algorithm, **opts)
@@ -90,8 +105,11 @@ def measure(problem, algorithm: str, time_limit_s: float | None) -> dict:  # noq
     except FrontTooLarge as exc:
         out = {"time_s": time.perf_counter() - t0, "expansions": 0, "outcome": f"front too large: {exc}",
                "paths": 0}
+    traced = tracemalloc.get_traced_memory()[1] / 2**20
+    tracemalloc.stop()
     hwm = _status_kib("VmHWM")
-    out["peak_mib"] = (hwm - rss0) / 1024 if (peak_ok and hwm is not None and rss0 is not None) else math.nan
+    rss = (hwm - rss0) / 1024 if (peak_ok and hwm is not None and rss0 is not None) else 0.0
+    out["peak_mib"] = max(traced, rss)
     return out
 
 
@@ -114,6 +132,7 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5, help="best of N for the mars po/norm ratio")
     args = ap.parse_args()
     sizes = sorted(set(args.sizes + ([2000] if args.big else [])))
+    _pin_mmap_threshold()
 
     warm = prepare(load_scenario("mars"))
     for a in args.algorithms:  # JIT compilation (or cache loading) before anything is timed

@@ -256,7 +256,9 @@ def reference_kernel(
     succ: np.ndarray, step: np.ndarray, h: np.ndarray, e: np.ndarray, s_in: np.ndarray,
     use_solar: bool, start: int, goal: int, mode: int, incremental: bool = True,
 ) -> tuple[np.ndarray, int]:
-    """Alg. 1 with the chosen selection rule; returns ``(flat path, expansions)``.
+    """The original kernel, kept as the reference the indexed kernel is tested against: Alg. 1
+    with the chosen selection rule; returns ``(flat path, expansions)``. ``Theta(m)`` per
+    expansion (``m`` open cells); the planner runs :class:`PaperSearch` instead.
 
     ``h`` and ``e`` are per-cell criteria, ``s_in[i, k]`` the solar criterion of the move from
     cell ``i`` in direction ``k``. With ``incremental`` (the default) the Pareto front of the
