@@ -26,6 +26,7 @@ Speed (the kernel runs at C++ speed; see ``benchmarks/bench_astar.py``):
 
 from __future__ import annotations
 
+import functools
 import math
 import threading
 import time
@@ -366,6 +367,7 @@ def workspace(problem: SearchProblem) -> AStarWorkspace:
         return ws
 
 
+@functools.cache
 def _warm_up() -> None:
     """Compile (or load from the cache) the kernels, so that ``time_s`` excludes JIT compilation."""
     AStarWorkspace(np.zeros(1, np.uint8), 1).run(0, 0, np.ones(8), 1.0)
