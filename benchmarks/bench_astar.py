@@ -35,8 +35,15 @@ def main() -> None:
     res = plan(problem, "astar")  # warm-up (JIT, first-call buffers)
     times: dict[str, float] = {}
     lengths: dict[str, float] = {}
-    times["astar"], res = best_of(lambda: plan(problem, "astar"), args.repeat)
-    times["astar (search only)"] = res.time_s
+    search_s: list[float] = []
+
+    def timed_plan():  # noqa: ANN202
+        r = plan(problem, "astar")
+        search_s.append(r.time_s)
+        return r
+
+    times["astar"], res = best_of(timed_plan, args.repeat)
+    times["astar (search only)"] = min(search_s)
     lengths["astar"] = res.paths[0].length_m
 
     # The same kernel on pyastar2d's metric (diagonal step = 1, Chebyshev heuristic), on the same
