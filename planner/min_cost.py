@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Callable
 
 import numpy as np
 from numba import njit
@@ -125,7 +126,8 @@ def _warm(graph: SearchGraph) -> None:
     min_cost_kernel(graph.succ, graph.costs[0], np.zeros(graph.succ.shape[0]), graph.start, graph.start)
 
 
-def search(problem: SearchProblem, cost: str = "length") -> SearchOutput:
+def search(problem: SearchProblem, cost: str = "length", time_limit_s: float | None = None,
+           should_stop: Callable[[], bool] | None = None) -> SearchOutput:
     """The path of smallest ``cost`` (one of :data:`COSTS`) from start to goal.
 
     Parameters
@@ -135,6 +137,9 @@ def search(problem: SearchProblem, cost: str = "length") -> SearchOutput:
     cost
         ``length`` (textbook A*, :func:`planner.astar.search`), ``energy`` (turns included, on the
         heading lattice), ``climb`` or ``solar`` (on the cells).
+    time_limit_s, should_stop
+        Stop the ``length`` search (:func:`planner.astar.search`) between slices; the other costs'
+        searches are short (one label per state) and take neither.
 
     Returns
     -------
@@ -144,8 +149,10 @@ def search(problem: SearchProblem, cost: str = "length") -> SearchOutput:
     """
     if cost not in COSTS:
         raise InputError(f"unknown cost {cost!r} (choose from {', '.join(COSTS)})")
+    if cost != "length" and (time_limit_s is not None or should_stop is not None):
+        raise InputError(f"--time-limit applies to astar with --cost length, not {cost!r}")
     if cost == "length":
-        out = astar_search(problem)
+        out = astar_search(problem, time_limit_s=time_limit_s, should_stop=should_stop)
         value = (float(path_objectives(out.paths[0], problem.tables, ("length",), problem.width)[0])
                  if out.paths else float("inf"))
         extra = {"cost": cost, "cost_value": value, "heading_lattice": False,

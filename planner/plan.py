@@ -106,10 +106,11 @@ def plan_all(
 ) -> list[PlanResult]:
     """Run several algorithms on one prepared problem, in order.
 
-    A search that stops at its memory bound (:class:`planner.errors.FrontTooLarge`) does not
-    discard the others: it becomes a result without paths whose ``extra["error"]`` is the message.
+    A search that stops at its memory bound (:class:`planner.errors.FrontTooLarge`) or at its time
+    limit (:class:`planner.errors.SearchStopped`) does not discard the others: it becomes a result
+    without paths whose ``extra["error"]`` is the message.
     """
-    from planner.errors import FrontTooLarge
+    from planner.errors import FrontTooLarge, SearchStopped
 
     options = options or {}
     results = []
@@ -118,4 +119,6 @@ def plan_all(
             results.append(plan(problem, a, **options.get(a, {})))
         except FrontTooLarge as exc:
             results.append(PlanResult(a, False, 0, 0.0, (), {"error": str(exc)}))
+        except SearchStopped as exc:
+            results.append(PlanResult(a, False, exc.expansions, exc.elapsed_s, (), {"error": str(exc)}))
     return results
