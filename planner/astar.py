@@ -147,8 +147,14 @@ def _before(fa: float, ga: float, va: float, fb: float, gb: float, vb: float) ->
 @njit(cache=True, inline="always")
 def _heap_push(heap: np.ndarray, size: int, f: float, g: float, v: float) -> int:
     """Push ``(f, g, v)`` onto the binary heap of ``size`` entries; return the new size."""
-    i = size
-    while i > 0:  # sift up
+    _sift_up(heap, size, f, g, v)
+    return size + 1
+
+
+@njit(cache=True, inline="always")
+def _sift_up(heap: np.ndarray, i: int, f: float, g: float, v: float) -> None:
+    """Place ``(f, g, v)`` at the hole ``i`` or above it, moving larger parents down."""
+    while i > 0:
         p = (i - 1) >> 1
         if _before(f, g, v, heap[p, 0], heap[p, 1], heap[p, 2]):
             heap[i, 0] = heap[p, 0]
@@ -160,7 +166,6 @@ def _heap_push(heap: np.ndarray, size: int, f: float, g: float, v: float) -> int
     heap[i, 0] = f
     heap[i, 1] = g
     heap[i, 2] = v
-    return size + 1
 
 
 @njit(cache=True, inline="always")
@@ -184,19 +189,7 @@ def _heap_pop(heap: np.ndarray, size: int) -> int:
         heap[i, 1] = heap[c, 1]
         heap[i, 2] = heap[c, 2]
         i = c
-    lf, lg, lv = heap[size, 0], heap[size, 1], heap[size, 2]
-    while i > 0:
-        p = (i - 1) >> 1
-        if _before(lf, lg, lv, heap[p, 0], heap[p, 1], heap[p, 2]):
-            heap[i, 0] = heap[p, 0]
-            heap[i, 1] = heap[p, 1]
-            heap[i, 2] = heap[p, 2]
-            i = p
-        else:
-            break
-    heap[i, 0] = lf
-    heap[i, 1] = lg
-    heap[i, 2] = lv
+    _sift_up(heap, i, heap[size, 0], heap[size, 1], heap[size, 2])
     return size
 
 
