@@ -155,6 +155,18 @@ def _follower(cells: np.ndarray, scenario: Scenario, params: ControllerParams) -
     return PathFollower(cell_to_world(cells, cm.cell_size_m), seg_slope, params)
 
 
+def _failure(px: float, py: float, qw: float, qx: float, qy: float, cos_tip: float, tip_deg: float,
+             width_m: float, height_m: float) -> tuple[str, str] | None:
+    """The outcome and reason that end a drive in this state (NaN, tipped over, off the map), if any."""
+    if not (px == px and qw == qw):  # NaN
+        return "unstable", "state became NaN"
+    if 1.0 - 2.0 * (qx * qx + qy * qy) < cos_tip:
+        return "tipped", f"body tilted beyond {tip_deg:.0f} deg"
+    if not (0.0 <= px <= width_m and 0.0 <= py <= height_m):
+        return "left-map", f"rover left the map at ({px:.2f}, {py:.2f}) m"
+    return None
+
+
 def _rotation(qw: float, qx: float, qy: float, qz: float) -> np.ndarray:
     """Body-to-world rotation matrix of a unit quaternion."""
     mat = np.empty(9)
@@ -244,14 +256,9 @@ def simulate(
             n = tick + 1
             px, py = sd[ip], sd[ip + 1]
             qw, qx, qy, qz = sd[iq], sd[iq + 1], sd[iq + 2], sd[iq + 3]
-            if not (px == px and qw == qw):  # NaN
-                outcome, reason = "unstable", "state became NaN"
-                break
-            if 1.0 - 2.0 * (qx * qx + qy * qy) < cos_tip:
-                outcome, reason = "tipped", f"body tilted beyond {config.tip_deg:.0f} deg"
-                break
-            if not (0.0 <= px <= width_m and 0.0 <= py <= height_m):
-                outcome, reason = "left-map", f"rover left the map at ({px:.2f}, {py:.2f}) m"
+            failure = _failure(px, py, qw, qx, qy, cos_tip, config.tip_deg, width_m, height_m)
+            if failure is not None:
+                outcome, reason = failure
                 break
             yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
             decision = None
