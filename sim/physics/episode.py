@@ -253,6 +253,9 @@ def simulate(
         ctrl = d.ctrl
         for tick in range(max_ticks):
             buf[tick] = sd
+            plan_of[tick] = len(plans) - 1  # (again after a replan below: every row names its plan)
+            progress[tick] = follower.progress_m  # (a row that ends the drive keeps the last values)
+            seg_of[tick] = follower.seg
             n = tick + 1
             px, py = sd[ip], sd[ip + 1]
             qw, qx, qy, qz = sd[iq], sd[iq + 1], sd[iq + 2], sd[iq + 3]
