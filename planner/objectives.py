@@ -221,17 +221,27 @@ class PathMoves:
     incidence: np.ndarray | None
 
 
+def moves_energy(
+    cells: np.ndarray, elevation_m: np.ndarray, cell_size_m: float, rover: RoverParams, gravity_mps2: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Move indices, horizontal lengths, height changes and predicted energies (turns included) of a
+    cell path on an elevation grid: the one per-move energy of a path, for any elevation."""
+    cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+    k = path_moves(cells)
+    d = step_lengths_m(cell_size_m)[k]
+    dz = np.diff(np.asarray(elevation_m, dtype=float)[cells[:, 0], cells[:, 1]])
+    energy = move_energy_j(d, dz, rover, gravity_mps2)
+    if len(k) > 1:
+        energy = energy + np.concatenate([[0.0], turn_energy_j(np.diff(HEADINGS_RAD[k]), rover)])
+    return k, d, dz, np.asarray(energy, dtype=float)
+
+
 def path_moves_costs(
     cells: np.ndarray, costmap: Costmap, rover: RoverParams, sun: Sun | None, gravity_mps2: float
 ) -> PathMoves:
     """Per-move length, height change, energy (with turns) and incidence of a cell path."""
     cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
-    k = path_moves(cells)
-    d = step_lengths_m(costmap.cell_size_m)[k]
-    dz = np.diff(costmap.elevation_m[cells[:, 0], cells[:, 1]])
-    energy = move_energy_j(d, dz, rover, gravity_mps2)
-    if len(k) > 1:
-        energy = energy + np.concatenate([[0.0], turn_energy_j(np.diff(HEADINGS_RAD[k]), rover)])
+    k, d, dz, energy = moves_energy(cells, costmap.elevation_m, costmap.cell_size_m, rover, gravity_mps2)
     incidence = None
     if sun is not None:  # only the cells the path arrives on, not the whole map's layers
         incidence = _incidence(costmap.normal[cells[1:, 0], cells[1:, 1]], HEADINGS_RAD[k], rover, sun)

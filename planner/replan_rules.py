@@ -27,8 +27,8 @@ import numpy as np
 
 from planner.costmap import Costmap
 from planner.errors import FrontTooLarge, InputError
-from planner.grid import HEADINGS_RAD, neighbour_table, step_lengths_m
-from planner.objectives import MoveTables, PathMetrics, move_energy_j, move_tables, path_moves, turn_energy_j
+from planner.grid import neighbour_table
+from planner.objectives import MoveTables, PathMetrics, move_tables, moves_energy
 from planner.plan import plan
 from planner.problem import PlanResult, SearchProblem
 from planner.rover import RoverParams
@@ -312,17 +312,12 @@ def path_energy_j(cells: np.ndarray, elevation_m: np.ndarray, cell_size_m: float
     cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
     if len(cells) < 2:
         return 0.0
-    k = path_moves(cells)
-    z = np.asarray(elevation_m, dtype=float)[cells[:, 0], cells[:, 1]]
-    energy = move_energy_j(step_lengths_m(cell_size_m)[k], np.diff(z), rover, gravity_mps2)
-    if len(k) > 1:
-        energy = energy + np.concatenate([[0.0], turn_energy_j(np.diff(HEADINGS_RAD[k]), rover)])
-    return float(np.sum(energy))
+    return float(np.sum(moves_energy(cells, elevation_m, cell_size_m, rover, gravity_mps2)[3]))
 
 
 def cost_changed(
     cells_remaining: np.ndarray, elevation_m: np.ndarray, reference_energy_j: float, scenario: Scenario,
-    threshold: float = DEFAULT_COST_CHANGE,
+    threshold: float = DEFAULT_COST_CHANGE, min_change_j: float = 0.0,
 ) -> bool:
     """Whether the remaining path's predicted energy on the belief left the band around the reference.
 
@@ -338,11 +333,15 @@ def cost_changed(
         Supplies the rover, gravity and cell size.
     threshold
         Relative change that counts (default 0.25: more than 25 % up or down).
+    min_change_j
+        Absolute change that must be passed as well (small energies on gentle terrain move by a
+        quarter with centimetres of elevation error).
 
     Returns
     -------
     bool
-        ``|E_belief - E_ref| > threshold * |E_ref|`` (with ``E_ref = 0``: any positive change).
+        ``|E_belief - E_ref| > max(threshold * |E_ref|, min_change_j)`` (with ``E_ref = 0`` and no
+        ``min_change_j``: any positive change).
     """
     if not (np.isfinite(threshold) and threshold >= 0):
         raise InputError(f"threshold must be a non-negative number, got {threshold!r}")
@@ -351,4 +350,4 @@ def cost_changed(
         raise InputError(f"elevation_m must have the grid's shape {shape}, got {np.shape(elevation_m)}")
     energy = path_energy_j(cells_remaining, elevation_m, scenario.costmap.cell_size_m, scenario.rover,
                            scenario.gravity_mps2)
-    return bool(abs(energy - reference_energy_j) > threshold * abs(reference_energy_j))
+    return bool(abs(energy - reference_energy_j) > max(threshold * abs(reference_energy_j), min_change_j))

@@ -14,7 +14,7 @@ from planner.grid import cell_to_world
 from planner.rover import MARS_GRAVITY_MPS2
 from planner.scenarios import from_arrays
 from sim.physics.episode import run_episode
-from sim.physics.rocks import rock_cells_near
+from sim.physics.rocks import near_path
 from sim.physics.scene import build_scene, elevation_at, hfield_vertices
 
 
@@ -62,6 +62,11 @@ def test_elevation_interpolation_and_vertices() -> None:
     assert v.shape == (9, 11)
     np.testing.assert_allclose(v[1::2, 1::2], elev)  # odd vertices are the cell centres
     np.testing.assert_allclose(v[0, 0], elev[0, 0])  # corners clamp to the edge cells
+
+
+def rock_cells_near(occ: np.ndarray, cells: np.ndarray, margin: int | None) -> np.ndarray:
+    """The obstacle cells the scene builds rocks on (see ``build_scene``)."""
+    return np.argwhere(occ & near_path(occ.shape, cells, margin))
 
 
 def test_rocks_near_path_and_all_rocks() -> None:

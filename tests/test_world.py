@@ -21,7 +21,6 @@ from sim.world.sensing import GROUND, ROCK, RangeSensor, scan
 from sim.world.truth import (
     ROVER_XML,
     GroundTruth,
-    Rocks,
     WorldParams,
     build_ground_truth,
     cumulative_area_fraction,
@@ -55,11 +54,7 @@ def flat_world(rocks: list[tuple[float, float, float, float]], n: int = 12) -> t
     Each rock is ``(x, y, diameter, height)``, centred on the ground.
     """
     sc = from_arrays("flat", np.zeros((n, n), dtype=bool), np.zeros((n, n)), 1.0)
-    truth = build_ground_truth(sc, WorldParams(model="map"), seed=0)
-    a = np.array(rocks, dtype=float).reshape(-1, 4)
-    rk = Rocks(x_m=a[:, 0].copy(), y_m=a[:, 1].copy(), z_m=np.zeros(len(a)), diameter_m=a[:, 2].copy(),
-               height_m=a[:, 3].copy(), buried_m=a[:, 3].copy(), hazard=a[:, 3] > truth.step_limit_m)
-    return dataclasses.replace(truth, rocks=rk), sc
+    return build_ground_truth(sc, WorldParams(model="map"), seed=0).with_rocks(rocks), sc
 
 
 # --- ground truth -----------------------------------------------------------------------------
@@ -212,7 +207,7 @@ def test_hazard_cells_are_the_cells_a_rover_on_their_centre_would_touch() -> Non
     haz = hazard_cells(t)
     assert set(map(tuple, np.argwhere(haz))) == {(3, 3), (6, 6), (9, 5), (10, 5)}
     assert rock_cells(t, hazard_only=False)[2, 9]  # the drivable rock is a rock, not a hazard
-    assert hazard_cells(t, clearance_m=0.0)[10, 5] == (0.45 > 0.6)  # reach 0.45 m < 0.6 m to (10, 5)
+    assert not hazard_cells(t, clearance_m=0.0)[10, 5]  # without the rover's width: reach 0.45 m < 0.6 m
 
 
 # --- sensing ----------------------------------------------------------------------------------

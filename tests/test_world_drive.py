@@ -12,7 +12,6 @@ import pytest
 from planner.scenarios import Scenario, from_arrays
 from sim.physics.episode import EpisodeConfig, run_episode
 from sim.physics.navigator import NavigationConfig
-from sim.world.rocks import Rocks
 from sim.world.truth import GroundTruth, WorldParams, build_ground_truth, resolve_world
 
 ROWS, COLS = 7, 12
@@ -27,11 +26,8 @@ def flat(gravity: float = 3.721) -> Scenario:
 
 def world(sc: Scenario, rocks: list[tuple[float, float, float, float]]) -> GroundTruth:
     """A flat, exact ground truth of ``sc`` with the given rocks ``(x, y, diameter, height)``."""
-    base = build_ground_truth(sc, WorldParams(model="rough", dem_error_rms_m=0.0, roughness_rms_m=0.0, rock_k=0.0))
-    a = np.array(rocks, dtype=float).reshape(-1, 4)
-    rk = Rocks(x_m=a[:, 0].copy(), y_m=a[:, 1].copy(), z_m=np.zeros(len(a)), diameter_m=a[:, 2].copy(),
-               height_m=a[:, 3].copy(), buried_m=a[:, 3].copy(), hazard=a[:, 3] > base.step_limit_m)
-    return dataclasses.replace(base, rocks=rk)
+    exact = WorldParams(model="rough", dem_error_rms_m=0.0, roughness_rms_m=0.0, rock_k=0.0)
+    return build_ground_truth(sc, exact).with_rocks(rocks)
 
 
 STRAIGHT = np.array([(3, c) for c in range(COLS)])
@@ -137,4 +133,53 @@ def test_rough_world_adds_its_fields_and_map_world_adds_none(tmp_path) -> None: 
         assert key in ep
     split = ep["errors"]["energy_rel_map"] + ep["errors"]["energy_rel_model"]
     assert math.isclose(split, ep["errors"]["energy_rel"], rel_tol=1e-9, abs_tol=1e-12)
-    assert ep["omniscient"]["found"] in (True, False)
+    omni = ep["omniscient"]
+    if omni["found"]:
+        assert omni["cells"][0] == rough["grid"]["start"] and omni["cells"][-1] == rough["grid"]["goal"]
+        assert omni["length_m"] > 0 and len(omni["cells"]) >= 2
+    else:
+        assert omni["reason"] and omni["cells"] == []
+
+
+def test_a_detour_off_the_built_rocks_rebuilds_the_scene_and_the_rover_carries_on(monkeypatch) -> None:  # noqa: ANN001
+    import sim.physics.episode as episode
+
+    calls: list[int] = []
+    real = episode.build_scene
+
+    def counting(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+        calls.append(1)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(episode, "build_scene", counting)
+    sc = flat()
+    truth = world(sc, [(6.5, 3.5, 0.4, 0.2)])
+    # rocks only on the path's own cells: the detour round the hidden hazard needs a new scene
+    trace = run_episode(sc, STRAIGHT, "astar", 0, EpisodeConfig(rock_margin_cells=0), truth=truth,
+                        navigation=NavigationConfig("astar"))
+    assert len(calls) >= 2 and trace.extras["replans"] >= 1
+    assert trace.outcome == "reached", trace.reason
+    step = np.linalg.norm(np.diff(trace.series["position_m"], axis=0), axis=1)
+    assert step.max() < 0.05  # the state carried over to the new scene: no jump
+
+
+def test_recording_shows_the_truth_the_belief_the_hits_and_each_replan(tmp_path, tmp_home) -> None:  # noqa: ANN001
+    from rerun.chunk import RrdReader
+
+    from sim.recording.rrdfile import verify_rrd
+    from sim.recording.session import RunRecording
+
+    sc = flat()
+    truth = world(sc, [(6.5, 3.5, 0.4, 0.2), (9.5, 1.5, 0.16, 0.08)])
+    trace = run_episode(sc, STRAIGHT, "astar", 0, EpisodeConfig(), truth=truth, navigation=NavigationConfig("astar"))
+    assert trace.extras["replans"] >= 1
+    path = tmp_path / "drive.rrd"
+    with RunRecording(path, scenario=sc, algorithms=["astar"]) as rec:
+        rec.log_truth(truth)
+        rec.log_episode(0, trace)
+    assert verify_rrd(path) is None
+    entities = {c.entity_path.lstrip("/") for c in RrdReader(path).stream()}
+    for expected in ("world/truth/terrain", "world/truth/rocks/hazard", "world/truth/rocks/drivable",
+                     "world/belief/astar-0/blocked", "world/belief/astar-0/free", "world/sensor/astar-0",
+                     "world/plan/astar/0/replan/1"):
+        assert expected in entities, expected

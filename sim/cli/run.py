@@ -76,15 +76,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def check_model_file(path: Path | None) -> None:
     """``--model`` names a readable file (checked before MuJoCo opens it: MuJoCo would leave a
     ``MUJOCO_LOG.TXT`` in the working folder)."""
-    from planner.errors import InputError
+    from planner.errors import InputError, require_file
 
     if path is None:
         return
-    if not path.exists():
-        raise InputError(f"model file {path} does not exist")
-    if not path.is_file():
-        raise InputError(f"model file {path} is not a file")
-    if not os.access(path, os.R_OK):
+    if not os.access(require_file(path, "model file"), os.R_OK):
         raise InputError(f"model file {path} is not readable")
 
 

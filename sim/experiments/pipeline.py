@@ -196,10 +196,11 @@ def world_summary(truth: GroundTruth) -> dict[str, Any]:
             "hazard_rocks_per_100m2": hazard_rocks_per_100m2(truth)}
 
 
-def omniscient_plan(scenario: Scenario, truth: GroundTruth, algorithm: str, config: RunConfig) -> dict[str, Any]:
+def omniscient_plan(scenario: Scenario, truth: GroundTruth, true_map: Costmap, algorithm: str,
+                    config: RunConfig) -> dict[str, Any]:
     """The algorithm's plan on the full ground truth (every hazard cell blocked, the true slopes and
-    elevation): what it would have planned knowing everything, so the cost of not knowing is a number."""
-    true_map = true_costmap(scenario, truth)
+    elevation of ``true_map``, :func:`true_costmap`): what it would have planned knowing everything,
+    so the cost of not knowing is a number."""
     mask = ~true_map.passable | hazard_cells(truth)
     options = {k: v for k, v in config.options.get(algorithm, {}).items() if k != "cost"}
     res = plan_with_obstacles(scenario, algorithm, mask, true_map.elevation_m,
@@ -220,27 +221,29 @@ def _simulate(scenario: Scenario, results: list[PlanResult], config: RunConfig,
     todo = [(r.algorithm, k, p) for r in results
             for k, p in enumerate(r.paths if config.max_paths is None else r.paths[: config.max_paths])]
     episode = config.episode or EpisodeConfig()
-    omniscient = {r.algorithm: omniscient_plan(scenario, truth, r.algorithm, config) for r in results
-                  if truth is not None and r.found}
-    # identical cell paths drive identically in the map's world; with replanning the algorithm
-    # replans, so there a path is simulated once per algorithm
-    distinct = {(p.cells, alg if truth is not None else "") for alg, _, p in todo}
-    pool = EpisodePool(min(config.jobs, len(distinct)))
-    comparisons: list[Comparison] = []
     true_map = true_costmap(scenario, truth) if truth is not None else None
+    omniscient = {r.algorithm: omniscient_plan(scenario, truth, true_map, r.algorithm, config) for r in results
+                  if truth is not None and true_map is not None and r.found}
+
+    def key(alg: str, p: PathMetrics) -> tuple[Any, str]:
+        # identical cell paths drive identically in the map's world; in a ground truth the
+        # algorithm replans, so there a path is simulated once per algorithm
+        return p.cells, alg if truth is not None else ""
+
+    pool = EpisodePool(min(config.jobs, len({key(alg, p) for alg, _, p in todo})))
+    comparisons: list[Comparison] = []
     try:
         for alg, k, p in todo:
             navigation = None if truth is None else NavigationConfig(
                 alg, dict(config.options.get(alg, {})), replan=config.replan, sensor=config.sensor)
             job = (scenario, np.array(p.cells), alg, k, episode, config.model_path, truth, navigation)
-            pool.submit((p.cells, alg if truth is not None else ""), job)
+            pool.submit(key(alg, p), job)
         done: dict[Any, EpisodeTrace] = {}
         for index, (alg, k, p) in enumerate(todo):
-            key = (p.cells, alg if truth is not None else "")
-            trace = done.get(key)
+            trace = done.get(key(alg, p))
             if trace is None:
                 observer.simulating(alg, k, p)
-                trace = done[key] = pool.result(key)
+                trace = done[key(alg, p)] = pool.result(key(alg, p))
             else:
                 trace = relabel(trace, alg, k)
             true_cost = None if true_map is None else path_metrics(

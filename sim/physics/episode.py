@@ -40,6 +40,7 @@ from planner.scenarios import Scenario
 from sim.physics import meters
 from sim.physics.controller import ControllerParams, PathFollower
 from sim.physics.measure import measure
+from sim.physics.rocks import near_path
 from sim.physics.scene import Scene, build_scene
 from sim.physics.trace import EpisodeTrace
 
@@ -128,12 +129,21 @@ def run_episode(
     config = config or EpisodeConfig()
 
     cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+    shape, margin = scenario.costmap.shape, config.rock_margin_cells
+    paths = np.zeros(shape, dtype=bool)  # the cells of every path so far: rocks exist near them
+    paths[cells[:, 0], cells[:, 1]] = True
 
-    def build(rocks_near: np.ndarray) -> Scene:
-        return build_scene(scenario, cells, model_path=model_path, rock_margin_cells=config.rock_margin_cells,
-                           timestep_s=config.timestep_s, crr=crr, truth=truth, rocks_near=rocks_near)
+    def build(new_path: np.ndarray) -> Scene | None:
+        """The scene with the rocks near every path so far and ``new_path``, or ``None`` when the rocks
+        built already cover the new path."""
+        if not (near_path(shape, new_path, margin) & ~near_path(shape, np.argwhere(paths), margin)).any():
+            return None
+        paths[new_path[:, 0], new_path[:, 1]] = True
+        return build_scene(scenario, cells, model_path=model_path, rock_margin_cells=margin,
+                           timestep_s=config.timestep_s, crr=crr, truth=truth, rocks_near=np.argwhere(paths))
 
-    scene = build(cells)
+    scene = build_scene(scenario, cells, model_path=model_path, rock_margin_cells=config.rock_margin_cells,
+                        timestep_s=config.timestep_s, crr=crr, truth=truth)
     if truth is None or navigation is None:
         return simulate(scene, scenario, algorithm, path_index, config)
     from sim.physics.navigator import Navigator
@@ -190,13 +200,14 @@ def _transfer(old: mujoco.MjData, model: mujoco.MjModel) -> mujoco.MjData:
 def simulate(
     scene: Scene, scenario: Scenario, algorithm: str = "", path_index: int = 0,
     config: EpisodeConfig | None = None, navigator: Navigator | None = None,
-    rebuild: Callable[[np.ndarray], Scene] | None = None,
+    rebuild: Callable[[np.ndarray], Scene | None] | None = None,
 ) -> EpisodeTrace:
     """Run the control loop on a built scene and compute the meters (see the module docstring).
 
     With a ``navigator`` (a ground-truth world) the rover senses at the sensor's rate and may
-    replan; after a replan ``rebuild(cells)`` gives the scene with the rocks near ``cells`` (every path so far)
-    (the rover's state is carried over), and the trace's ``extras`` get the navigator's summary.
+    replan; after a replan ``rebuild(cells)`` gives the scene with the rocks near ``cells`` (the new
+    path), or ``None`` when the rocks already built cover it; the rover's state is carried over to a
+    new scene. The trace's ``extras`` get the navigator's summary.
     """
     config = config or EpisodeConfig()
     m = scene.model
@@ -238,8 +249,9 @@ def simulate(
         follower = _follower(decision.cells, scenario, cp)
         follower.turning = not follower.done  # stop, face the new path's first move, then go
         snap_prog = -1.0
-        if rebuild is not None:
-            scene = rebuild(np.concatenate(plans))
+        rebuilt = None if rebuild is None else rebuild(decision.cells)
+        if rebuilt is not None:
+            scene = rebuilt
             m, d = scene.model, _transfer(d, scene.model)
             sd, ctrl = d.sensordata, d.ctrl
         return None

@@ -163,7 +163,7 @@ class Navigator:
         if self._replanner is None or self.replans >= self.config.max_replans:
             return None
         remaining = self.cells[max(0, int(seg)):]
-        cell = tuple(int(v) for v in world_to_cell(np.asarray(xy, dtype=float), self.scenario.costmap.cell_size_m))
+        cell = self._cell(xy)
         mask = self.belief.blocked.copy()
         mask[cell] = False  # the rover is standing on it: whatever the belief says, it can leave it
         mask[tuple(remaining[0])] = False  # nor is the segment it is on blocked behind it
@@ -178,7 +178,7 @@ class Navigator:
         """
         if self._replanner is None:
             return None
-        cell = tuple(int(v) for v in world_to_cell(np.asarray(xy, dtype=float), self.scenario.costmap.cell_size_m))
+        cell = self._cell(xy)
         ahead = tuple(int(v) for v in self.cells[min(max(0, int(seg)) + 1, len(self.cells) - 1)])
         if ahead == cell or ahead == tuple(self.scenario.goal):
             return None
@@ -187,6 +187,11 @@ class Navigator:
         mask = self.belief.blocked.copy()
         mask[cell] = False
         return self._replan(time_s, cell, mask)
+
+    def _cell(self, xy: np.ndarray) -> tuple[int, int]:
+        """The cell the rover stands on."""
+        r, c = world_to_cell(np.asarray(xy, dtype=float), self.scenario.costmap.cell_size_m)
+        return int(r), int(c)
 
     def _replan(self, time_s: float, cell: tuple[int, int], mask: np.ndarray) -> Replan:
         """Replan from ``cell`` on the belief ``mask`` (the rover's cell already cleared)."""
@@ -209,13 +214,8 @@ class Navigator:
         and :data:`MIN_COST_CHANGE_J` (never for ``astar``, whose cost is length alone)."""
         if self.config.algorithm == "astar" or not len(update.updated):
             return False
-        reference = self._energy(remaining)
-        if not cost_changed(remaining, self.belief.elevation_m, reference, self.scenario,
-                            threshold=self.config.cost_change):
-            return False
-        sc = self.scenario
-        now = path_energy_j(remaining, self.belief.elevation_m, sc.costmap.cell_size_m, sc.rover, sc.gravity_mps2)
-        return abs(now - reference) > MIN_COST_CHANGE_J
+        return cost_changed(remaining, self.belief.elevation_m, self._energy(remaining), self.scenario,
+                            threshold=self.config.cost_change, min_change_j=MIN_COST_CHANGE_J)
 
     def _energy(self, cells: np.ndarray) -> float:
         """Predicted energy of (part of) the current plan on the elevation it was planned on."""

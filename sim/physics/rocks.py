@@ -43,12 +43,6 @@ def near_path(shape: tuple[int, int], cells: np.ndarray, margin_cells: int | Non
     return near
 
 
-def rock_cells_near(obstacle: np.ndarray, cells: np.ndarray, margin_cells: int | None) -> np.ndarray:
-    """Obstacle cells within ``margin_cells`` (Chebyshev) of the path; all of them for ``None``."""
-    obstacle = np.asarray(obstacle, dtype=bool)
-    return np.argwhere(obstacle & near_path(obstacle.shape, cells, margin_cells))
-
-
 def add_map_rocks(spec: mujoco.MjSpec, verts: np.ndarray, rock_cells: np.ndarray, cell_size_m: float,
                   upsample: int, zmin: float) -> None:
     """One box per map rock cell in the body ``rocks`` (sunk 0.1 m, :data:`ROCK_HEIGHT_M` above the

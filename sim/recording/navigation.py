@@ -1,8 +1,8 @@
 """Sensing and replanning in a recording, over ``sim_time``: the rover's belief (``world/belief/<episode>``:
 cells seen blocked in red, seen free in green, as they become known), the sensor's hits
 (``world/sensor/<episode>``, subsampled per scan), each replanned path
-(``world/plan/<algorithm>/<k>/replan/<n>``, appearing when it was made) and the replans and a
-blocked end as ``events``."""
+(``world/plan/<algorithm>/<k>/replan/<n>``, appearing when it was made) and the replans, stuck
+recoveries and a blocked end as ``events``."""
 
 from __future__ import annotations
 
@@ -69,6 +69,9 @@ def log_navigation(rec: rr.RecordingStream, scenario: Scenario, algorithms: Sequ
                 labels=[f"{name} replan {event['index']} at {event['time_s']:.0f} s"], show_labels=False))
             rec.log("events", rr.TextLog(f"{name}: replan {event['index']} at {event['time_s']:.1f} s "
                                          f"({len(cells)} cells to go)", level=rr.TextLogLevel.INFO))
+        elif kind == "stuck":
+            rec.log("events", rr.TextLog(f"{name}: stuck at {event['time_s']:.1f} s: backing up, cell "
+                                         f"{tuple(event['cell'])} marked blocked", level=rr.TextLogLevel.WARN))
         elif kind == "blocked":
             rec.log("events", rr.TextLog(f"{name}: blocked at {event['time_s']:.1f} s: {event['reason']}",
                                          level=rr.TextLogLevel.WARN))

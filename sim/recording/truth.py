@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from sim.recording.world import elevation_colors
+from sim.recording.world import elevation_colors, grid_triangles
 
 if TYPE_CHECKING:
     import rerun as rr
@@ -27,9 +27,7 @@ def grid_mesh(height_m: np.ndarray, spacing_m: float) -> tuple[np.ndarray, np.nd
     ii, jj = np.mgrid[0:h, 0:w]
     vertices = np.column_stack([jj.ravel() * spacing_m, ii.ravel() * spacing_m,
                                 np.asarray(height_m, dtype=float).ravel()]).astype(np.float32)
-    idx = np.arange(h * w, dtype=np.uint32).reshape(h, w)
-    a, b, c, d = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel(), idx[1:, :-1].ravel(), idx[1:, 1:].ravel()
-    return vertices, np.concatenate([np.column_stack([a, b, d]), np.column_stack([a, d, c])])
+    return vertices, grid_triangles(h, w)
 
 
 def log_truth(rec: rr.RecordingStream, truth: GroundTruth) -> None:

@@ -74,6 +74,17 @@ def elevation_colors(elevation_norm: np.ndarray) -> np.ndarray:
     return np.round(rgb).astype(np.uint8)
 
 
+def grid_triangles(h: int, w: int) -> np.ndarray:
+    """``(2 (h-1)(w-1), 3)`` uint32 counter-clockwise (upward-facing) triangles of an ``h x w`` vertex
+    grid whose vertex ``r*w + c`` is row ``r`` (+y), column ``c`` (+x)."""
+    idx = np.arange(h * w, dtype=np.uint32).reshape(h, w)
+    a = idx[:-1, :-1].ravel()  # (r, c)
+    b = idx[:-1, 1:].ravel()  # (r, c+1): +x
+    c = idx[1:, :-1].ravel()  # (r+1, c): +y
+    d = idx[1:, 1:].ravel()
+    return np.concatenate([np.column_stack([a, b, d]), np.column_stack([a, d, c])])
+
+
 def terrain_mesh(
     elevation_m: np.ndarray, elevation_norm: np.ndarray, cell_size_m: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -99,12 +110,7 @@ def terrain_mesh(
     rows, cols = np.mgrid[0:h, 0:w]
     xy = cell_to_world(np.stack([rows, cols], axis=-1).reshape(-1, 2), cell_size_m)
     vertices = np.column_stack([xy, elevation_m.reshape(-1)]).astype(np.float32)
-    idx = np.arange(h * w, dtype=np.uint32).reshape(h, w)
-    a = idx[:-1, :-1].ravel()  # (r, c)
-    b = idx[:-1, 1:].ravel()  # (r, c+1): +x
-    c = idx[1:, :-1].ravel()  # (r+1, c): +y
-    d = idx[1:, 1:].ravel()
-    triangles = np.concatenate([np.column_stack([a, b, d]), np.column_stack([a, d, c])])
+    triangles = grid_triangles(h, w)
     colors = elevation_colors(np.asarray(elevation_norm).reshape(-1))
     return vertices, triangles, colors
 

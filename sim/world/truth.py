@@ -48,6 +48,7 @@ as ``sim.scene.hfield_vertices(elevation, s, upsample)``, so ``height_m`` can be
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import xml.etree.ElementTree as ET
@@ -320,6 +321,16 @@ class GroundTruth:
     def size_m(self) -> tuple[float, float]:
         """Extent ``(x, y)`` of the map in metres."""
         return (self.shape[1] * self.cell_size_m, self.shape[0] * self.cell_size_m)
+
+    def with_rocks(self, rocks: np.ndarray | list[tuple[float, float, float, float]]) -> GroundTruth:
+        """This world with its hidden rocks replaced by ``rocks``, rows ``(x_m, y_m, diameter_m,
+        height_m)``, each standing on the ground (half buried, as drawn rocks are) and a hazard when
+        taller than :attr:`step_limit_m` (for experiments and tests that place rocks by hand)."""
+        a = np.array(rocks, dtype=float).reshape(-1, 4)
+        z = self.height_at(a[:, :2]) if len(a) else np.zeros(0)
+        rk = Rocks(x_m=a[:, 0].copy(), y_m=a[:, 1].copy(), z_m=np.asarray(z, dtype=float), diameter_m=a[:, 2].copy(),
+                   height_m=a[:, 3].copy(), buried_m=a[:, 3].copy(), hazard=a[:, 3] > self.step_limit_m)
+        return dataclasses.replace(self, rocks=rk)
 
     def height_at(self, xy: np.ndarray, method: str = "bilinear") -> np.ndarray:
         """Ground height (no rocks) at world points ``(..., 2)``, edges clamped.
