@@ -2,7 +2,7 @@
 replanning, every algorithm on the same worlds; and the rock abundance ``k`` against reachability.
 
     python -m benchmarks.world_experiment [--seeds 10] [--out logs/world-experiment.json]
-    python -m benchmarks.world_experiment --k-study [--seeds 10]
+    python -m benchmarks.world_experiment --k-study [--seeds 10] [--no-drive]
 
 The map is ``mars`` (seed 0); world seeds ``0 .. seeds-1`` draw the DEM error, roughness and hidden
 rocks. Per algorithm and mode it prints the reach rate, hazard contacts, replans per drive, the
@@ -15,6 +15,7 @@ once every hazard is known (omniscient), and the reach rate of ``astar`` with re
 from __future__ import annotations
 
 import argparse
+import collections
 import json
 import statistics
 import time
@@ -47,6 +48,7 @@ def drive(seed: int, replan: bool, algorithms: tuple[str, ...], k: float | None 
         rows.append({"seed": seed, "replan": replan, "algorithm": c.algorithm, "path_index": c.path_index,
                      "outcome": t.outcome, "reason": t.reason, "distance_m": t.distance_m,
                      "electrical_energy_j": t.electrical_energy_j, "planned_energy_j": c.planned.energy_j,
+                     "true_energy_j": None if c.true_cost is None else c.true_cost.energy_j,
                      "energy_rel": c.energy_rel_error, "energy_rel_map": c.error_split[0],
                      "energy_rel_model": c.error_split[1], "hazard_contacts": t.extras.get("hazard_contacts"),
                      "replans": t.extras.get("replans"), "replan_time_s": t.extras.get("replan_time_s"),
@@ -60,39 +62,68 @@ def _median(values: list[float]) -> str:
 
 
 def table(rows: list[dict[str, Any]]) -> str:
-    """A markdown table per algorithm and mode."""
-    lines = ["| algorithm | replan | drives | reached | hazard contacts (drives with any) | replans / drive | "
-             "distance over omniscient | energy over omniscient | energy error (median) | map part | model part |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    """A markdown table per algorithm and mode (the README's), then the overheads and errors of the
+    drives that reached the goal, and the map error of every drive's plan."""
+    lines = ["| algorithm | replanning | drives | reached | outcomes | distance driven, median (max) | "
+             "hazard contacts, total (drives with any) | replans per drive |",
+             "|---|---|---|---|---|---|---|---|"]
+    reached_lines = []
     for alg in ALGORITHMS:
         for mode in (True, False):
             sel = [r for r in rows if r["algorithm"] == alg and r["replan"] == mode]
             if not sel:
                 continue
-            reached = [r for r in sel if r["outcome"] == "reached"]
+            outcomes = collections.Counter(r["outcome"] for r in sel)
+            dist = [r["distance_m"] for r in sel]
             hz = [r["hazard_contacts"] or 0 for r in sel]
+            reached = [r for r in sel if r["outcome"] == "reached"]
             lines.append(
-                f"| {alg} | {'yes' if mode else 'no'} | {len(sel)} | {len(reached)} ({len(reached) / len(sel):.0%}) | "
-                f"{sum(hz)} ({sum(1 for h in hz if h)}) | {statistics.mean(r['replans'] or 0 for r in sel):.1f} | "
-                f"{_median([r['overhead']['distance_rel'] for r in reached if r['overhead']])} | "
-                f"{_median([r['overhead']['energy_rel'] for r in reached if r['overhead']])} | "
-                f"{_median([r['energy_rel'] for r in reached])} | {_median([r['energy_rel_map'] for r in reached])} | "
-                f"{_median([r['energy_rel_model'] for r in reached])} |")
+                f"| `{alg}` | {'yes' if mode else 'no'} | {len(sel)} | {len(reached)} | "
+                f"{', '.join(f'{n} {o}' for o, n in outcomes.most_common())} | "
+                f"{statistics.median(dist):.0f} m ({max(dist):.0f}) | {sum(hz)} ({sum(1 for h in hz if h)}) | "
+                f"{statistics.mean(r['replans'] or 0 for r in sel):.1f} |")
+            if reached:
+                reached_lines.append(
+                    f"{alg}, replanning {'yes' if mode else 'no'}: {len(reached)} reached; over the omniscient plan "
+                    f"distance {_median([r['overhead']['distance_rel'] for r in reached if r['overhead']])}, energy "
+                    f"{_median([r['overhead']['energy_rel'] for r in reached if r['overhead']])}; energy error "
+                    f"{_median([r['energy_rel'] for r in reached])} (map "
+                    f"{_median([r['energy_rel_map'] for r in reached])}, model "
+                    f"{_median([r['energy_rel_model'] for r in reached])})")
+    lines += ["", *reached_lines] if reached_lines else ["", "no drive reached the goal"]
+    worlds = {r["seed"]: r["omniscient_found"] for r in rows if r["algorithm"] == "astar"}
+    lines.append(f"the omniscient astar plan exists on {sum(bool(v) for v in worlds.values())} of {len(worlds)} worlds")
+    errors = [_map_error(r) for r in rows]
+    errors = [e for e in errors if e is not None]
+    if errors:
+        lines.append("")
+        lines.append(f"map error of the planned energy ((planned - same path on the true ground) / true), all "
+                     f"{len(errors)} drives: median {statistics.median(errors):+.1%}, {min(errors):+.1%} to "
+                     f"{max(errors):+.1%}")
     return "\n".join(lines)
 
 
-def k_study(seeds: int) -> str:
+def _map_error(row: dict[str, Any]) -> float | None:
+    """``(planned - true-ground prediction) / true-ground prediction`` of a row's cell path."""
+    true = row.get("true_energy_j")
+    if true is None and row.get("energy_rel_map") is not None:  # files written before true_energy_j
+        true = row["planned_energy_j"] - row["energy_rel_map"] * row["electrical_energy_j"]
+    return None if not true else (row["planned_energy_j"] - true) / true
+
+
+def k_study(seeds: int, drive_too: bool = True, ks: tuple[float, ...] = (0.02, 0.05, 0.07, 0.1)) -> str:
     sc = load_scenario("mars")
     lines = ["| k | hazard rocks / 100 m2 | reachable once hazards are known | astar with replanning: reached |",
              "|---|---|---|---|"]
-    for k in (0.02, 0.05, 0.07, 0.1):
+    for k in ks:
         dens, conn, reached = [], 0, 0
         for seed in range(seeds):
             truth = build_ground_truth(sc, WorldParams.mars(rock_k=k), seed)
             dens.append(hazard_rocks_per_100m2(truth))
             conn += free_cells_connected(true_costmap(sc, truth).passable & ~hazard_cells(truth), sc.start, sc.goal)
-            reached += sum(r["outcome"] == "reached" for r in drive(seed, True, ("astar",), k=k))
-        lines.append(f"| {k} | {np.mean(dens):.1f} | {conn}/{seeds} | {reached}/{seeds} |")
+            if drive_too:
+                reached += sum(r["outcome"] == "reached" for r in drive(seed, True, ("astar",), k=k))
+        lines.append(f"| {k} | {np.mean(dens):.1f} | {conn}/{seeds} | {f'{reached}/{seeds}' if drive_too else '-'} |")
     return "\n".join(lines)
 
 
@@ -100,6 +131,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=10)
     ap.add_argument("--k-study", action="store_true")
+    ap.add_argument("--no-drive", action="store_true", help="--k-study: reachability only, no MuJoCo drives")
     ap.add_argument("--start-seed", type=int, default=0, help="resume: keep the --out file's rows of earlier seeds")
     ap.add_argument("--out", type=Path, default=Path("logs/world-experiment.json"))
     ap.add_argument("--table", type=Path, default=None, help="print the table of an earlier --out file and exit")
@@ -109,7 +141,8 @@ def main() -> int:
         print(table(json.loads(args.table.read_text())))
         return 0
     if args.k_study:
-        print(k_study(args.seeds))
+        print(k_study(args.seeds, drive_too=not args.no_drive,
+                      ks=(0.01, 0.02, 0.05, 0.07, 0.1) if args.no_drive else (0.02, 0.05, 0.07, 0.1)))
     else:
         rows = []
         if args.start_seed and args.out.is_file():
