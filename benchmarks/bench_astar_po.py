@@ -1,8 +1,8 @@
 """``astar-po`` against ``astar-norm`` on ``mars`` (the paper reports A*-PO 1.17x slower).
 
-Search time only (tables built once, JIT warmed), best of N, at sun azimuth 70 and 250 deg, and
-the same for the previous kernel (linear scans of the open list, ``planner.astar_po.reference_kernel``)
-for comparison.
+Search time only (tables built once, JIT warmed), best of N alternating runs, at sun azimuth 70 and
+250 deg, on the planner's flat kernel (:mod:`planner.po_flat`), and for comparison the tree kernel
+(``kernel="tree"``) and the original kernel (plain scans, ``planner.astar_po.reference_kernel``).
 Run: ``python -m benchmarks.bench_astar_po``. Goal: ratio at most 1.2.
 """
 
@@ -11,9 +11,9 @@ from __future__ import annotations
 import argparse
 
 from benchmarks.common import best_of
-from planner.astar_po import MODE_NORM, MODE_PO, criteria_layers, reference_kernel
+from planner.astar_po import KERNELS, MODE_NORM, MODE_PO, criteria_layers, reference_kernel, search_norm, search_po
 from planner.grid import step_lengths_m
-from planner.plan import plan, prepare
+from planner.plan import prepare
 from planner.scenarios import load_scenario
 
 
@@ -22,25 +22,29 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=7)
     args = ap.parse_args()
+    searches = {"astar-norm": search_norm, "astar-po": search_po}
     for az in (70.0, 250.0):
         problem = prepare(load_scenario("mars", sun_azimuth_deg=az))
-        t = {}
-        for a in ("astar-norm", "astar-po"):
-            plan(problem, a)
-            t[a] = min(plan(problem, a).time_s for _ in range(args.repeat))
-        print(f"mars az {az:5.1f}: astar-norm {t['astar-norm'] * 1e3:7.2f} ms, "
-              f"astar-po {t['astar-po'] * 1e3:7.2f} ms, ratio po/norm = "
-              f"{t['astar-po'] / t['astar-norm']:.2f}  (goal <= 1.2)")
+        t: dict[tuple[str, str], float] = {}
+        for _ in range(args.repeat):  # alternate everything, keep the best of each
+            for a, fn in searches.items():
+                for kernel in KERNELS:
+                    dt = fn(problem, kernel=kernel).time_s
+                    t[a, kernel] = min(dt, t.get((a, kernel), float("inf")))
         h, e, s_in, solar = criteria_layers(problem)
         args_k = (problem.tables.succ, step_lengths_m(1.0), h, e, s_in, solar, problem.start_index,
                   problem.goal_index)
-        r = {}
         for name, mode in (("astar-norm", MODE_NORM), ("astar-po", MODE_PO)):
             reference_kernel(*args_k, mode, True)
-            r[name], _ = best_of(lambda mode=mode, a=args_k: reference_kernel(*a, mode, True), args.repeat)
-        print(f"  reference kernel: astar-norm {r['astar-norm'] * 1e3:7.2f} ms, astar-po {r['astar-po'] * 1e3:7.2f} ms"
-              f"  (indexed / reference: norm {t['astar-norm'] / r['astar-norm']:.2f}, "
-              f"po {t['astar-po'] / r['astar-po']:.2f})")
+            t[name, "reference"], _ = best_of(lambda mode=mode, a=args_k: reference_kernel(*a, mode, True),
+                                              args.repeat)
+        flat_po, flat_norm = t["astar-po", "flat"], t["astar-norm", "flat"]
+        print(f"mars az {az:5.1f}: astar-norm {flat_norm * 1e3:7.2f} ms, astar-po {flat_po * 1e3:7.2f} ms "
+              f"(flat kernel, the planner's), ratio po/norm = {flat_po / flat_norm:.2f}  (goal <= 1.2)")
+        for kernel in ("tree", "reference"):
+            tn, tp = t["astar-norm", kernel], t["astar-po", kernel]
+            print(f"  {kernel:9s} kernel: astar-norm {tn * 1e3:7.2f} ms, astar-po {tp * 1e3:7.2f} ms, po/norm "
+                  f"{tp / tn:.2f}; flat / {kernel}: norm {flat_norm / tn:.2f}, po {flat_po / tp:.2f}")
 
 
 if __name__ == "__main__":

@@ -28,10 +28,15 @@ Since a node minimising a positively weighted sum is always non-dominated, and a
 does not move an argmin, ``astar-norm`` and ``astar-po`` differ only through the normalisation
 ranges (whole open list versus front); both pick a node on the front at every step.
 
-**The indexed kernel** (:class:`PaperSearch`, :func:`paper_kernel`) makes exactly the choices of
-recomputing the front and the normalisation from scratch (:func:`reference_kernel` with
-``incremental=False``, the original kernel; tests compare both on random open lists and whole
-searches, and fixtures recorded from the original kernel pin expansions and paths):
+**Two kernels, the same choices.** Both make exactly the choices of recomputing the front and the
+normalisation from scratch (:func:`reference_kernel` with ``incremental=False``, the original
+kernel; tests compare them on random open lists and whole searches, and fixtures recorded from the
+original kernel pin expansions and paths). The planner runs the **flat kernel**
+(:mod:`planner.po_flat`: the open list or its front as dense criterion columns scanned with vector
+instructions, ``O(m)`` per expansion at about half a nanosecond per member), which was the faster
+at every size measured (``benchmarks/bench_astar_po.py``, ``benchmarks/bench_scale.py``); the
+**tree kernel** (:class:`PaperSearch`, ``kernel="tree"``) indexes the open list spatially and
+selects by branch and bound:
 
 * A **static k-d tree over the grid** (:func:`build_tree`, leaves of at most 16 cells) holds, per
   node, the minimum and maximum of every criterion and of ``g + h`` over the members below it:
@@ -78,7 +83,9 @@ import numpy as np
 from numba import njit
 
 from planner.astar import FOUND, NO_PATH, RUNNING, check_stop_options, run_in_slices, trace_back
+from planner.errors import InputError
 from planner.grid import step_lengths_m
+from planner.po_flat import FlatSearch, flat_kernel
 from planner.po_front import _enter, _leave
 from planner.po_reference import MODE_MATLAB, MODE_NORM, MODE_PO, pareto_front, reference_kernel, select
 from planner.po_tree import _select_indexed, build_tree
@@ -267,12 +274,13 @@ def paper_kernel(
 
 @functools.cache
 def _warm_up() -> None:
-    """Compile (or load from the cache) the indexed kernel for the planner's argument types."""
+    """Compile (or load from the cache) both kernels for the planner's argument types."""
     succ = np.full((4, 8), -1, np.int32)
     succ[0, 4], succ[1, 6] = 1, 3
     for solar in (False, True):
         for mode in (MODE_NORM, MODE_PO):
             paper_kernel(succ, np.ones(8), np.zeros(4), np.zeros(4), np.zeros((4, 8)), solar, 0, 3, mode, 2)
+            flat_kernel(succ, np.ones(8), np.zeros(4), np.zeros(4), np.zeros((4, 8)), solar, 0, 3, mode)
 
 
 def criteria_layers(problem: SearchProblem) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
@@ -288,15 +296,23 @@ def criteria_layers(problem: SearchProblem) -> tuple[np.ndarray, np.ndarray, np.
     return h, e, np.ascontiguousarray(s_in), use_solar
 
 
+#: Kernels of the paper's searches: ``flat`` (:mod:`planner.po_flat`, vector scans of the open list
+#: or its front; the default, fastest at every size measured) and ``tree`` (:class:`PaperSearch`,
+#: the spatial index with branch and bound). Both make the same choices.
+KERNELS = ("flat", "tree")
+
+
 def _run(problem: SearchProblem, mode: int, name: str, time_limit_s: float | None,
-         should_stop: Callable[[], bool] | None) -> SearchOutput:
+         should_stop: Callable[[], bool] | None, kernel: str) -> SearchOutput:
     check_stop_options(time_limit_s, should_stop)
+    if kernel not in KERNELS:
+        raise InputError(f"unknown kernel {kernel!r} (choose from {', '.join(KERNELS)})")
     _warm_up()
     h, e, s_in, use_solar = criteria_layers(problem)
     step = step_lengths_m(problem.scenario.costmap.cell_size_m)
     t0 = time.perf_counter()
-    run = PaperSearch(problem.tables.succ, step, h, e, s_in, use_solar, problem.start_index,
-                      problem.goal_index, mode, problem.width)
+    args = (problem.tables.succ, step, h, e, s_in, use_solar, problem.start_index, problem.goal_index, mode)
+    run = FlatSearch(*args) if kernel == "flat" else PaperSearch(*args, problem.width)
     run_in_slices(run.advance, name, time_limit_s, should_stop)
     path = run.path()
     elapsed = time.perf_counter() - t0
@@ -306,25 +322,27 @@ def _run(problem: SearchProblem, mode: int, name: str, time_limit_s: float | Non
 
 
 def search_norm(problem: SearchProblem, time_limit_s: float | None = None,
-                should_stop: Callable[[], bool] | None = None) -> SearchOutput:
+                should_stop: Callable[[], bool] | None = None, kernel: str = "flat") -> SearchOutput:
     """``astar-norm``: the paper's baseline (normalise over the whole open list).
 
-    ``time_limit_s`` / ``should_stop``: see :func:`planner.astar.search`.
+    ``time_limit_s`` / ``should_stop``: see :func:`planner.astar.search`; ``kernel``: one of
+    :data:`KERNELS` (the same choices either way).
     """
-    return _run(problem, MODE_NORM, "astar-norm", time_limit_s, should_stop)
+    return _run(problem, MODE_NORM, "astar-norm", time_limit_s, should_stop, kernel)
 
 
 def search_po(problem: SearchProblem, time_limit_s: float | None = None,
-              should_stop: Callable[[], bool] | None = None) -> SearchOutput:
+              should_stop: Callable[[], bool] | None = None, kernel: str = "flat") -> SearchOutput:
     """``astar-po``: the paper's A*-PO (normalise over the open list's Pareto front)."""
-    return _run(problem, MODE_PO, "astar-po", time_limit_s, should_stop)
+    return _run(problem, MODE_PO, "astar-po", time_limit_s, should_stop, kernel)
 
 
 def search_po_matlab(problem: SearchProblem, time_limit_s: float | None = None,
-                     should_stop: Callable[[], bool] | None = None) -> SearchOutput:
+                     should_stop: Callable[[], bool] | None = None, kernel: str = "flat") -> SearchOutput:
     """``astar-po-matlab``: ablation reproducing the author's MATLAB code (smallest g on the front)."""
-    return _run(problem, MODE_MATLAB, "astar-po-matlab", time_limit_s, should_stop)
+    return _run(problem, MODE_MATLAB, "astar-po-matlab", time_limit_s, should_stop, kernel)
 
 
-__all__ = ["MODE_MATLAB", "MODE_NORM", "MODE_PO", "PaperSearch", "criteria_layers", "paper_kernel", "pareto_front",
+__all__ = ["KERNELS", "MODE_MATLAB", "MODE_NORM", "MODE_PO", "FlatSearch", "PaperSearch", "criteria_layers",
+           "flat_kernel", "paper_kernel", "pareto_front",
            "reference_kernel", "search_norm", "search_po", "search_po_matlab", "select"]

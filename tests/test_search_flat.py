@@ -1,0 +1,158 @@
+"""The flat kernel of ``astar-norm``/``astar-po`` (dense criterion columns, vector scans, approximate
+scores re-checked exactly) against recomputing the front and the normalisation from scratch."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from helpers import random_scenario
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from planner.astar_po import (
+    MODE_MATLAB,
+    MODE_NORM,
+    MODE_PO,
+    criteria_layers,
+    flat_kernel,
+    paper_kernel,
+    pareto_front,
+    reference_kernel,
+    search_norm,
+    select,
+)
+from planner.errors import InputError
+from planner.grid import step_lengths_m
+from planner.plan import plan, prepare
+from planner.po_flat import NCRIT, _front_enter, _front_leave, _pool_add, _pool_remove, _probe, _select
+
+
+class FlatOpenList:
+    """An open list held by the flat kernel's structures, filled and emptied by hand."""
+
+    def __init__(self, n: int, mode: int) -> None:
+        self.n, self.mode = n, mode
+        self.state = np.zeros(n, np.int8)
+        self.order_of = np.zeros(n, np.int64)
+        self.cn = np.zeros((n, NCRIT))
+        self.pos = np.full(n, -1, np.int64)
+        self.nxt = np.full(2 * n, -1, np.int64)
+        self.prv = np.full(2 * n, -1, np.int64)
+        self.x = np.zeros((NCRIT, n))
+        self.pid = np.zeros(n, np.int64)
+        self.pord = np.zeros(n, np.int64)
+        self.lohi = np.zeros((2, NCRIT))
+        self.dirty = np.zeros(NCRIT, np.bool_)
+        self.buf = np.zeros(n)
+        self.tmp = np.zeros(n, np.int64)
+        self.scratch = np.zeros(NCRIT + 1)
+        self.count = 0
+
+    def _pool(self) -> tuple:
+        return self.x, self.pid, self.pord, self.pos
+
+    def enter(self, cell: int, crit: np.ndarray, order: int) -> None:
+        if self.state[cell] == 1:
+            self.leave(cell)
+        self.cn[cell] = 0.0
+        self.cn[cell, : len(crit)] = crit
+        self.order_of[cell] = order
+        self.state[cell] = 1
+        if self.mode == MODE_NORM:
+            self.count = _pool_add(cell, self.cn, self.order_of, *self._pool(), self.count, self.lohi, self.dirty)
+        else:
+            self.count = _front_enter(cell, self.cn, self.order_of, *self._pool(), self.count, self.lohi,
+                                      self.dirty, self.nxt, self.prv, self.n)
+
+    def leave(self, cell: int) -> None:
+        if self.mode == MODE_NORM:
+            self.count = _pool_remove(cell, *self._pool(), self.count, self.lohi, self.dirty)
+        else:
+            self.count = _front_leave(cell, self.cn, self.order_of, *self._pool(), self.count, self.lohi,
+                                      self.dirty, self.nxt, self.prv, self.n, self.tmp)
+        self.state[cell] = 0
+
+    def select(self) -> int:
+        return int(_select(self.x, self.pid, self.pord, self.count, self.lohi, self.dirty, self.buf, self.scratch,
+                           self.mode))
+
+    def pool(self) -> set[int]:
+        return set(self.pid[: self.count].tolist())
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(1, 80), st.integers(3, 4), st.integers(0, 10**6),
+       st.sampled_from([MODE_NORM, MODE_PO, MODE_MATLAB]))
+def test_flat_selection_equals_scratch(m: int, k: int, seed: int, mode: int) -> None:
+    """Random open lists built by entries, re-entries (a cell's criteria change, as when its g
+    improves) and removals; after every step the flat choice is the one recomputed from scratch,
+    the pool is the open list (astar-norm) or exactly its Pareto front, and the ranges are exact."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 90))
+    ol = FlatOpenList(n, mode)
+    coarse = rng.random() < 0.5  # coarse values: ties and duplicates happen
+    scale = 10.0 ** rng.integers(-3, 4, size=k)  # criteria of very different magnitudes
+    counter = 0
+    for _ in range(m):
+        if (ol.state == 1).any() and rng.random() < 0.3:
+            ol.leave(int(rng.choice(np.flatnonzero(ol.state == 1))))
+        else:
+            cell = int(rng.integers(n))
+            crit = rng.random(k)
+            if coarse:
+                crit = np.round(crit * 4) / 4
+            counter += 1
+            ol.enter(cell, crit * scale, counter if ol.state[cell] != 1 else int(ol.order_of[cell]))
+        cells = np.flatnonzero(ol.state == 1)
+        if not len(cells):
+            assert ol.count == 0
+            continue
+        crit = ol.cn[cells, :k]
+        front = set(cells[pareto_front(crit)].tolist())
+        assert ol.pool() == (set(cells.tolist()) if mode == MODE_NORM else front)
+        assert ol.select() == cells[select(crit, ol.order_of[cells], mode)]
+        if mode != MODE_MATLAB:  # ranges not marked for recomputation are the pool's exact min and max
+            members = ol.cn[sorted(ol.pool())]
+            exact = np.stack([members.min(axis=0), members.max(axis=0)])
+            kept = ~ol.dirty
+            assert np.array_equal(ol.lohi[:, kept], exact[:, kept])
+            assert ol.count == 1 or kept.all()  # a selection among several refreshes them
+
+
+def test_probe_is_dominance() -> None:
+    """The sign test of the differences is the project's dominance, ties and equal vectors included."""
+    rng = np.random.default_rng(3)
+    x = np.round(rng.random((NCRIT, 200)) * 3) / 3
+    for a in np.round(rng.random((60, NCRIT)) * 3) / 3:
+        w, d = _probe(x, 200, *a, True)
+        dom = [bool((x[:, i] <= a).all() and (x[:, i] < a).any()) for i in range(200)]
+        sub = [bool((a <= x[:, i]).all() and (a < x[:, i]).any()) for i in range(200)]
+        assert w == (max(i for i in range(200) if dom[i]) if any(dom) else -1)
+        assert d == sum(sub)
+
+
+@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("corner", [False, True])
+def test_flat_searches_equal_the_scratch_kernel(seed: int, corner: bool) -> None:
+    """Same expansions and same path as recomputing front and normalisation at every expansion,
+    and as the tree kernel, on solar (4 criteria) random grids of several shapes."""
+    rows, cols = 12 + 3 * seed, 31 - 2 * seed
+    problem = prepare(random_scenario(rows, cols, 300 + seed, 0.15 + 0.03 * seed), corner_cutting=corner)
+    h, e, s_in, solar = criteria_layers(problem)
+    assert solar
+    step = step_lengths_m(problem.scenario.costmap.cell_size_m)
+    args = (problem.tables.succ, step, h, e, s_in, solar, problem.start_index, problem.goal_index)
+    for mode in (MODE_NORM, MODE_PO, MODE_MATLAB):
+        ref = reference_kernel(*args, mode, False)
+        flat = flat_kernel(*args, mode)
+        tree = paper_kernel(*args, mode, problem.width)
+        assert flat[1] == ref[1] == tree[1] and np.array_equal(flat[0], ref[0]) and np.array_equal(tree[0], ref[0])
+
+
+def test_kernels_agree_through_the_planner_and_unknown_kernel_is_refused() -> None:
+    problem = prepare(random_scenario(20, 24, 7, 0.2))
+    flat, tree = search_norm(problem), search_norm(problem, kernel="tree")
+    assert flat.expansions == tree.expansions and np.array_equal(flat.paths[0], tree.paths[0])
+    assert plan(problem, "astar-norm").expansions == flat.expansions
+    with pytest.raises(InputError, match="unknown kernel 'fast'"):
+        search_norm(problem, kernel="fast")
