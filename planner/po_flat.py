@@ -13,11 +13,13 @@ and the normalisation from scratch (:func:`planner.po_reference.select`):
   on entry and recomputed (one vector pass over the column) only when a member that attained it
   leaves.
 * **Selection** (:func:`_select`): one vector pass computes every member's normalised sum with
-  multiplications by ``1 / span`` instead of divisions, a second takes its minimum through the
-  integer order of non-negative doubles; the members within ``1e-9`` of that minimum (the
-  approximation errs by less than ``1e-14``) are then scored exactly as the reference does
-  (``sum((x - lo) / span)`` in criterion order, zero-range criteria skipped) and the smallest
-  exact score wins, ties to the earliest entry. ``astar-po-matlab`` takes the smallest ``g``.
+  multiplications by ``1 / span`` instead of divisions (exact to about ``1e-14``), a second the
+  smallest key (the score's bits, whose order is the order of non-negative doubles, with the
+  member's position in the low bits), a third counts the members within ``1e-8`` of it. When that
+  is one, the key names the exact argmin; otherwise those members are scored exactly as
+  the reference does (``sum((x - lo) / span)`` in criterion order, zero-range criteria skipped)
+  and the smallest exact score wins, ties to the earliest entry. ``astar-po-matlab`` takes the
+  smallest ``g``.
 * **Front** (the front rules; :func:`_front_enter`, :func:`_front_leave`): an open cell off the
   front sits in the list of a front cell that dominated it when checked (circular doubly linked
   lists with one sentinel per cell). An entering cell is checked against the front in one vector
@@ -41,8 +43,14 @@ from planner.po_reference import MODE_MATLAB, MODE_NORM
 
 #: Criteria columns of the pool (``g, h, e, s``).
 NCRIT = 4
-#: Members whose approximate score is within this of the smallest are scored exactly.
-SCORE_SLACK = 1e-9
+#: Members whose approximate score is within this (plus :data:`KEY_ROUNDING`) of the smallest are
+#: scored exactly; larger than twice the approximation's error (about 1e-14) plus the key rounding.
+SCORE_SLACK = 1e-8
+#: Low bits of a score key that hold the member's position (:func:`_min_key`).
+INDEX_BITS = 20
+_INDEX_MASK = (1 << INDEX_BITS) - 1
+#: Largest amount a key rounds a score (in [0, 4]) down: ``2**INDEX_BITS`` ulps of 4.
+KEY_ROUNDING = 2.0**INDEX_BITS * 2.0**-50
 #: Bits of ``+inf`` as a signed 64-bit integer (the largest key of a non-negative double).
 INF_BITS = 0x7FF0000000000000
 _SIGN_FLIP = 0x7FFFFFFFFFFFFFFF
@@ -73,22 +81,37 @@ def _column_range(bits: np.ndarray, c: int, count: int, lohi: np.ndarray) -> Non
 
 
 @njit(cache=True, fastmath=_SAFE_FAST)
-def _approx_scores(x: np.ndarray, count: int, lohi: np.ndarray, inv: np.ndarray, buf: np.ndarray) -> int:
-    """``buf[i]`` = approximate normalised sum of member ``i`` (exact to about 1e-14); returns the
-    bits of the smallest (non-negative doubles order as their bits do). One vector pass."""
+def _approx_scores(x: np.ndarray, count: int, lohi: np.ndarray, inv: np.ndarray, buf: np.ndarray) -> None:
+    """``buf[i]`` = approximate normalised sum of member ``i`` (exact to about 1e-14): one vector pass."""
     l0, l1, l2, l3 = lohi[0, 0], lohi[0, 1], lohi[0, 2], lohi[0, 3]
     r0, r1, r2, r3 = inv[0], inv[1], inv[2], inv[3]
     x0 = x[0]
     x1 = x[1]
     x2 = x[2]
     x3 = x[3]
-    bits = buf.view(np.int64)
-    best = np.int64(INF_BITS)
     for i in range(count):
         buf[i] = (x0[i] - l0) * r0 + (x1[i] - l1) * r1 + (x2[i] - l2) * r2 + (x3[i] - l3) * r3
-        v = bits[i]
-        best = v if v < best else best
-    return best
+
+
+@njit(cache=True)
+def _min_key(bits: np.ndarray, count: int) -> int:
+    """Smallest key ``(bits[i] with the low INDEX_BITS replaced by i)`` of ``count`` non-negative
+    doubles: one vector pass. Non-negative doubles order as their bits do, so the key orders the
+    members by their value rounded down by at most :data:`KEY_ROUNDING`, then by position."""
+    k1 = np.int64(INF_BITS)
+    for i in range(count):
+        key = (bits[i] & ~_INDEX_MASK) | (i & _INDEX_MASK)
+        k1 = min(key, k1)
+    return k1
+
+
+@njit(cache=True, fastmath=_SAFE_FAST)
+def _count_at_most(buf: np.ndarray, count: int, limit: float) -> int:
+    """Members with ``buf[i] <= limit``: one vector pass."""
+    n = 0
+    for i in range(count):
+        n += np.int64(buf[i] <= limit)
+    return n
 
 
 @njit(cache=True)
@@ -101,7 +124,7 @@ def _min_bits(bits: np.ndarray, count: int) -> int:
     return best
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _exact_score(x: np.ndarray, i: int, lohi: np.ndarray) -> float:
     """The reference's score of member ``i``: ``sum((x - lo) / span)`` over the criteria with a span."""
     score = 0.0
@@ -112,7 +135,7 @@ def _exact_score(x: np.ndarray, i: int, lohi: np.ndarray) -> float:
     return score
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _refresh(x: np.ndarray, count: int, lohi: np.ndarray, dirty: np.ndarray) -> None:
     """Recompute the ranges of the columns whose extreme member left."""
     bits = x.view(np.int64)
@@ -122,12 +145,12 @@ def _refresh(x: np.ndarray, count: int, lohi: np.ndarray, dirty: np.ndarray) -> 
             dirty[c] = False
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _select(x: np.ndarray, pid: np.ndarray, pord: np.ndarray, count: int, lohi: np.ndarray,
             dirty: np.ndarray, buf: np.ndarray, scratch: np.ndarray, mode: int) -> int:
     """The pool member the rule expands (see the module docstring); returns its cell.
 
-    ``buf`` holds the approximate scores (pool-sized), ``scratch`` at least ``NCRIT + 1`` doubles.
+    ``buf`` holds the approximate scores (pool-sized), ``scratch`` at least ``NCRIT + 2`` doubles.
     """
     if count == 1:
         return pid[0]
@@ -144,8 +167,12 @@ def _select(x: np.ndarray, pid: np.ndarray, pord: np.ndarray, count: int, lohi: 
     for c in range(NCRIT):
         span = lohi[1, c] - lohi[0, c]
         inv[c] = 1.0 / span if span > 0 else 0.0
-    scratch.view(np.int64)[NCRIT] = _approx_scores(x, count, lohi, inv, buf)
-    limit = scratch[NCRIT] + SCORE_SLACK
+    _approx_scores(x, count, lohi, inv, buf)
+    k1 = _min_key(buf.view(np.int64), count)
+    scratch[NCRIT:NCRIT + 1].view(np.int64)[0] = k1 & ~_INDEX_MASK
+    limit = scratch[NCRIT] + KEY_ROUNDING + SCORE_SLACK  # every score that can be the smallest is below
+    if count <= _INDEX_MASK + 1 and _count_at_most(buf, count, limit) == 1:
+        return pid[k1 & _INDEX_MASK]  # the only member near the smallest score: the exact argmin
     best = -1
     best_score = np.inf
     for i in range(count):
@@ -253,7 +280,7 @@ def _unlink(nxt: np.ndarray, prv: np.ndarray, v: int) -> None:
     prv[b] = a
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _front_enter(v: int, cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pid: np.ndarray,
                  pord: np.ndarray, pos: np.ndarray, count: int, lohi: np.ndarray, dirty: np.ndarray,
                  nxt: np.ndarray, prv: np.ndarray, n: int) -> int:
@@ -295,7 +322,7 @@ def _lex_less(cn: np.ndarray, a: int, b: int) -> bool:
     return False
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _front_leave(v: int, cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pid: np.ndarray,
                  pord: np.ndarray, pos: np.ndarray, count: int, lohi: np.ndarray, dirty: np.ndarray,
                  nxt: np.ndarray, prv: np.ndarray, n: int, tmp: np.ndarray) -> int:
@@ -446,7 +473,7 @@ class FlatSearch:
         self.dirty = np.zeros(NCRIT, np.bool_)
         self.buf = np.empty(n)
         self.tmp = np.empty(n if keep_front else 1, np.int64)
-        self.scratch = np.empty(NCRIT + 1)
+        self.scratch = np.empty(NCRIT + 2)
         self.ints = np.zeros(4, np.int64)
         self.status = RUNNING
         if self.start == self.goal:

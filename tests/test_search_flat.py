@@ -45,7 +45,7 @@ class FlatOpenList:
         self.dirty = np.zeros(NCRIT, np.bool_)
         self.buf = np.zeros(n)
         self.tmp = np.zeros(n, np.int64)
-        self.scratch = np.zeros(NCRIT + 1)
+        self.scratch = np.zeros(NCRIT + 2)
         self.count = 0
 
     def _pool(self) -> tuple:
