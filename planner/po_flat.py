@@ -65,39 +65,35 @@ def _okey(b: int) -> int:
     return b ^ ((b >> 63) & _SIGN_FLIP)
 
 
-@njit(cache=True)
-def _column_range(bits: np.ndarray, c: int, count: int, lohi: np.ndarray) -> None:
-    """Exact min and max of column ``c`` over the ``count`` members, in one vector pass over the
-    integer keys of the doubles (``lohi[0, c]``, ``lohi[1, c]``)."""
+@njit(cache=True, inline="always")
+def _column_range(xbits: np.ndarray, c: int, count: int, lohibits: np.ndarray) -> None:
+    """Exact min and max of column ``c`` over the ``count`` members into ``lohi[:, c]``: one vector
+    pass over the integer keys of the doubles (``xbits``, ``lohibits``: int64 views of x, lohi)."""
     lo = np.int64(INF_BITS)
     hi = -np.int64(INF_BITS)
     for i in range(count):
-        kx = _okey(bits[c, i])
-        lo = kx if kx < lo else lo
-        hi = kx if kx > hi else hi
-    out = lohi.view(np.int64)
-    out[0, c] = _okey(lo)
-    out[1, c] = _okey(hi)
+        kx = _okey(xbits[c, i])
+        lo = min(kx, lo)
+        hi = max(kx, hi)
+    lohibits[0, c] = _okey(lo)
+    lohibits[1, c] = _okey(hi)
 
 
-@njit(cache=True, fastmath=_SAFE_FAST)
-def _approx_scores(x: np.ndarray, count: int, lohi: np.ndarray, inv: np.ndarray, buf: np.ndarray) -> None:
+@njit(cache=True, fastmath=_SAFE_FAST, inline="always")
+def _approx_scores(x: np.ndarray, count: int, lohi: np.ndarray, r0: float, r1: float, r2: float,
+                   r3: float, buf: np.ndarray) -> None:
     """``buf[i]`` = approximate normalised sum of member ``i`` (exact to about 1e-14): one vector pass."""
     l0, l1, l2, l3 = lohi[0, 0], lohi[0, 1], lohi[0, 2], lohi[0, 3]
-    r0, r1, r2, r3 = inv[0], inv[1], inv[2], inv[3]
-    x0 = x[0]
-    x1 = x[1]
-    x2 = x[2]
-    x3 = x[3]
     for i in range(count):
-        buf[i] = (x0[i] - l0) * r0 + (x1[i] - l1) * r1 + (x2[i] - l2) * r2 + (x3[i] - l3) * r3
+        buf[i] = (x[0, i] - l0) * r0 + (x[1, i] - l1) * r1 + (x[2, i] - l2) * r2 + (x[3, i] - l3) * r3
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _min_key(bits: np.ndarray, count: int) -> int:
     """Smallest key ``(bits[i] with the low INDEX_BITS replaced by i)`` of ``count`` non-negative
-    doubles: one vector pass. Non-negative doubles order as their bits do, so the key orders the
-    members by their value rounded down by at most :data:`KEY_ROUNDING`, then by position."""
+    doubles (``bits``: their int64 view): one vector pass. Non-negative doubles order as their bits
+    do, so the key orders the members by their value rounded down by at most
+    :data:`KEY_ROUNDING`, then by position."""
     k1 = np.int64(INF_BITS)
     for i in range(count):
         key = (bits[i] & ~_INDEX_MASK) | (i & _INDEX_MASK)
@@ -105,23 +101,13 @@ def _min_key(bits: np.ndarray, count: int) -> int:
     return k1
 
 
-@njit(cache=True, fastmath=_SAFE_FAST)
+@njit(cache=True, fastmath=_SAFE_FAST, inline="always")
 def _count_at_most(buf: np.ndarray, count: int, limit: float) -> int:
     """Members with ``buf[i] <= limit``: one vector pass."""
     n = 0
     for i in range(count):
         n += np.int64(buf[i] <= limit)
     return n
-
-
-@njit(cache=True)
-def _min_bits(bits: np.ndarray, count: int) -> int:
-    """Smallest of ``count`` non-negative doubles, compared as integers (a vector reduction)."""
-    best = np.int64(INF_BITS)
-    for i in range(count):
-        v = bits[i]
-        best = v if v < best else best
-    return best
 
 
 @njit(cache=True, inline="always")
@@ -136,41 +122,44 @@ def _exact_score(x: np.ndarray, i: int, lohi: np.ndarray) -> float:
 
 
 @njit(cache=True, inline="always")
-def _refresh(x: np.ndarray, count: int, lohi: np.ndarray, dirty: np.ndarray) -> None:
+def _refresh(xbits: np.ndarray, count: int, lohibits: np.ndarray, dirty: np.ndarray) -> None:
     """Recompute the ranges of the columns whose extreme member left."""
-    bits = x.view(np.int64)
     for c in range(NCRIT):
         if dirty[c]:
-            _column_range(bits, c, count, lohi)
+            _column_range(xbits, c, count, lohibits)
             dirty[c] = False
 
 
 @njit(cache=True, inline="always")
-def _select(x: np.ndarray, pid: np.ndarray, pord: np.ndarray, count: int, lohi: np.ndarray,
-            dirty: np.ndarray, buf: np.ndarray, scratch: np.ndarray, mode: int) -> int:
+def _inverse_span(lohi: np.ndarray, c: int) -> float:
+    span = lohi[1, c] - lohi[0, c]
+    return 1.0 / span if span > 0 else 0.0
+
+
+@njit(cache=True, inline="always")
+def _select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray, count: int,
+            lohi: np.ndarray, lohibits: np.ndarray, dirty: np.ndarray, buf: np.ndarray,
+            bufbits: np.ndarray, conv: np.ndarray, convbits: np.ndarray, mode: int) -> int:
     """The pool member the rule expands (see the module docstring); returns its cell.
 
-    ``buf`` holds the approximate scores (pool-sized), ``scratch`` at least ``NCRIT + 2`` doubles.
+    ``buf`` holds the approximate scores (pool-sized); ``conv`` is one double and ``convbits`` its
+    int64 view. Every ``*bits`` array is the int64 view of its namesake, made once by the caller
+    (a view made here would cost two atomic reference-count updates per call).
     """
     if count == 1:
         return pid[0]
-    if mode == MODE_MATLAB:
-        gb = x[0].view(np.int64)
-        gmin = _min_bits(gb, count)
-        best = -1
-        for i in range(count):
-            if gb[i] == gmin and (best < 0 or pord[i] < pord[best]):
+    if mode == MODE_MATLAB:  # the smallest g, ties to the earliest entry
+        best = 0
+        for i in range(1, count):
+            if x[0, i] < x[0, best] or (x[0, i] == x[0, best] and pord[i] < pord[best]):
                 best = i
         return pid[best]
-    _refresh(x, count, lohi, dirty)
-    inv = scratch[:NCRIT]
-    for c in range(NCRIT):
-        span = lohi[1, c] - lohi[0, c]
-        inv[c] = 1.0 / span if span > 0 else 0.0
-    _approx_scores(x, count, lohi, inv, buf)
-    k1 = _min_key(buf.view(np.int64), count)
-    scratch[NCRIT:NCRIT + 1].view(np.int64)[0] = k1 & ~_INDEX_MASK
-    limit = scratch[NCRIT] + KEY_ROUNDING + SCORE_SLACK  # every score that can be the smallest is below
+    _refresh(xbits, count, lohibits, dirty)
+    _approx_scores(x, count, lohi, _inverse_span(lohi, 0), _inverse_span(lohi, 1), _inverse_span(lohi, 2),
+                   _inverse_span(lohi, 3), buf)
+    k1 = _min_key(bufbits, count)
+    convbits[0] = k1 & ~_INDEX_MASK
+    limit = conv[0] + KEY_ROUNDING + SCORE_SLACK  # every score that can be the smallest is below
     if count <= _INDEX_MASK + 1 and _count_at_most(buf, count, limit) == 1:
         return pid[k1 & _INDEX_MASK]  # the only member near the smallest score: the exact argmin
     best = -1
@@ -223,7 +212,7 @@ def _pool_remove(v: int, x: np.ndarray, pid: np.ndarray, pord: np.ndarray, pos: 
     return last
 
 
-@njit(cache=True, fastmath=_SAFE_FAST)
+@njit(cache=True, fastmath=_SAFE_FAST, inline="always")
 def _probe(x: np.ndarray, count: int, a0: float, a1: float, a2: float, a3: float,
            down: bool) -> tuple[int, int]:
     """One vector pass comparing the vector ``a`` with every member: ``(w, d)`` with ``w`` the
@@ -235,17 +224,13 @@ def _probe(x: np.ndarray, count: int, a0: float, a1: float, a2: float, a3: float
     ``a`` when the largest difference is ``<= 0`` and the smallest ``< 0``, and ``a`` dominates it
     when the smallest is ``>= 0`` and the largest ``> 0``.
     """
-    x0 = x[0]
-    x1 = x[1]
-    x2 = x[2]
-    x3 = x[3]
     best = np.int64(0)
     d = np.int64(0)
     for i in range(count):
-        d0 = x0[i] - a0
-        d1 = x1[i] - a1
-        d2 = x2[i] - a2
-        d3 = x3[i] - a3
+        d0 = x[0, i] - a0
+        d1 = x[1, i] - a1
+        d2 = x[2, i] - a2
+        d3 = x[3, i] - a3
         hi = max(max(d0, d1), max(d2, d3))
         lo = min(min(d0, d1), min(d2, d3))
         best = max(best, (i + 1) * (np.int64(hi <= 0.0) & np.int64(lo < 0.0)))
@@ -362,18 +347,22 @@ def _front_leave(v: int, cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pi
     return count
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)  # no reference counting: see the docstring
 def flat_slice(
     succ: np.ndarray, step: np.ndarray, h: np.ndarray, e: np.ndarray, s_in: np.ndarray,
     use_solar: bool, goal: int, mode: int, g: np.ndarray, parent: np.ndarray, state: np.ndarray,
     order_of: np.ndarray, cn: np.ndarray, pos: np.ndarray, nxt: np.ndarray, prv: np.ndarray,
     x: np.ndarray, pid: np.ndarray, pord: np.ndarray, lohi: np.ndarray, dirty: np.ndarray,
-    buf: np.ndarray, tmp: np.ndarray, scratch: np.ndarray, ints: np.ndarray, budget: int,
+    buf: np.ndarray, tmp: np.ndarray, xbits: np.ndarray, lohibits: np.ndarray, bufbits: np.ndarray,
+    conv: np.ndarray, convbits: np.ndarray, ints: np.ndarray, budget: int,
 ) -> int:
     """At most ``budget`` expansions of Alg. 1 (see :mod:`planner.astar_po`); returns a status.
 
     ``ints = [open count, entry counter, expansions, pool count]``; the pool is the open list
-    (``astar-norm``) or its front.
+    (``astar-norm``) or its front; ``*bits`` are int64 views of their namesakes (``conv``: one
+    double). Compiled without numba's reference counting (``_nrt=False``; it allocates nothing): with
+    it, every inlined helper that takes arrays cost a few atomic increments and decrements, about
+    two thirds of the run time.
     """
     n = succ.shape[0]
     keep_front = mode != MODE_NORM
@@ -386,7 +375,7 @@ def flat_slice(
         if budget <= 0:
             status = RUNNING
             break
-        q = _select(x, pid, pord, count, lohi, dirty, buf, scratch, mode)
+        q = _select(x, xbits, pid, pord, count, lohi, lohibits, dirty, buf, bufbits, conv, convbits, mode)
         if keep_front:
             count = _front_leave(q, cn, order_of, x, pid, pord, pos, count, lohi, dirty, nxt, prv, n, tmp)
         else:
@@ -473,7 +462,9 @@ class FlatSearch:
         self.dirty = np.zeros(NCRIT, np.bool_)
         self.buf = np.empty(n)
         self.tmp = np.empty(n if keep_front else 1, np.int64)
-        self.scratch = np.empty(NCRIT + 2)
+        self.conv = np.empty(1)
+        self.bits = (self.x.view(np.int64), self.lohi.view(np.int64), self.buf.view(np.int64),
+                     self.conv.view(np.int64))
         self.ints = np.zeros(4, np.int64)
         self.status = RUNNING
         if self.start == self.goal:
@@ -499,8 +490,8 @@ class FlatSearch:
         if self.status == RUNNING:
             self.status = flat_slice(
                 *self.static, self.g, self.parent, self.state, self.order_of, self.cn, self.pos, self.nxt,
-                self.prv, self.x, self.pid, self.pord, self.lohi, self.dirty, self.buf, self.tmp, self.scratch,
-                self.ints, int(budget))
+                self.prv, self.x, self.pid, self.pord, self.lohi, self.dirty, self.buf, self.tmp, *self.bits[:3],
+                self.conv, self.bits[3], self.ints, int(budget))
         return self.status != RUNNING, self.expansions
 
     def path(self) -> np.ndarray:
