@@ -6,7 +6,8 @@ The rover sees the true map within a 5-cell radius of its cell: it looks before 
 walks its path one cell per step and looks again. When a newly seen rock blocks the rest of its
 path (a cell of it, or a side cell of one of its diagonals: corner rule on) it replans from its
 current cell on its belief with both planners: D* Lite moves its start, takes the cells revealed
-since its last replan and repairs; ``astar`` (the ``astar_kernel`` of :mod:`planner.astar`)
+since its last replan and repairs; ``astar`` (:class:`planner.astar.AStarWorkspace`, its move mask
+updated around the changed cells)
 searches the same belief from scratch. Their lengths must agree; the rover follows D* Lite's path.
 Times are wall times of those calls (JIT compilation excluded), D* Lite's including its updates,
 best of ``--repeat`` identical walks.
@@ -21,10 +22,10 @@ import time
 
 import numpy as np
 
-from planner.astar import astar_kernel
+from planner.astar import AStarWorkspace
 from planner.costmap import Costmap
 from planner.dstar_lite import DStarLite
-from planner.grid import NEIGHBOUR_OFFSETS, step_lengths_m
+from planner.grid import move_mask, step_lengths_m
 from planner.rover import MARS_GRAVITY_MPS2, RoverParams
 from planner.scenarios import mars_terrain
 from planner.terrain import random_obstacles
@@ -79,7 +80,6 @@ def run(size: int, terrain: str, known: float, hidden: float, radius: int, seed:
     goal = (n - 1, n - 1)
     offsets = disk(radius)
     step = step_lengths_m(1.0)
-    flat_belief = belief.ravel()  # a view: A* always sees the current belief
 
     def reveal(cell: tuple[int, int]) -> np.ndarray:
         cells = offsets + np.asarray(cell)
@@ -89,9 +89,22 @@ def run(size: int, terrain: str, known: float, hidden: float, radius: int, seed:
         belief[new[:, 0], new[:, 1]] = False
         return new
 
+    mask = move_mask(belief)  # belief: passable as far as the rover knows
+    ws = AStarWorkspace(mask, n)  # holds ``mask`` itself: refresh_mask updates what A* sees
+
+    def refresh_mask(cells: np.ndarray) -> None:
+        """The move bits of the cells within one cell of ``cells`` (the map change), recomputed on a
+        window one cell larger (so every neighbour and side cell is in it)."""
+        lo = np.maximum(cells.min(axis=0) - 1, 0)
+        hi = np.minimum(cells.max(axis=0) + 1, n - 1)
+        wlo, whi = np.maximum(lo - 1, 0), np.minimum(hi + 1, n - 1)
+        sub = move_mask(belief[wlo[0]:whi[0] + 1, wlo[1]:whi[1] + 1]).reshape(whi - wlo + 1)
+        mask.reshape(n, n)[lo[0]:hi[0] + 1, lo[1]:hi[1] + 1] = sub[lo[0] - wlo[0]:hi[0] - wlo[0] + 1,
+                                                                   lo[1] - wlo[1]:hi[1] - wlo[1] + 1]
+
     def astar(cell: tuple[int, int]) -> tuple[np.ndarray, int]:
-        return astar_kernel(flat_belief, n, n, NEIGHBOUR_OFFSETS, step, False, cell[0] * n + cell[1],
-                            goal[0] * n + goal[1], 1.0)
+        path, expansions, _ = ws.run(cell[0] * n + cell[1], goal[0] * n + goal[1], step, 1.0)
+        return path, expansions
 
     # warm-up: compile (or load) every kernel on a throw-away copy
     warm = DStarLite(belief.copy(), 1.0, goal, (0, 0))
@@ -102,7 +115,9 @@ def run(size: int, terrain: str, known: float, hidden: float, radius: int, seed:
     astar((0, 0))
 
     pos = (0, 0)
-    reveal(pos)
+    seen = reveal(pos)
+    if len(seen):
+        refresh_mask(seen)
     t0 = time.perf_counter()
     d = DStarLite(belief, 1.0, goal, pos)
     res = d.compute()
@@ -126,13 +141,15 @@ def run(size: int, terrain: str, known: float, hidden: float, radius: int, seed:
         if len(new) and path_blocked(path[i:], belief):
             replans += 1
             t0 = time.perf_counter()
+            changed = np.concatenate(pending)
             d.move_start(pos)
-            d.update_cells(np.concatenate(pending), False)
+            d.update_cells(changed, False)
             res = d.compute()
             d_time += time.perf_counter() - t0
             d_exp += res.expansions
             pending = []
             t0 = time.perf_counter()
+            refresh_mask(changed)  # A*'s map update, as update_cells is D* Lite's
             apath, aexp = astar(pos)
             a_time += time.perf_counter() - t0
             a_exp += aexp

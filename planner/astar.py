@@ -2,8 +2,11 @@
 
 ``f = g + h`` with ``h`` the octile distance to the goal (the exact 8-connected distance on an
 empty grid: consistent, and tighter than straight-line distance). Ties on ``f`` go to the larger
-``g`` (the node nearer the goal), then to the smaller flat index ``row * W + col``; successors are
-generated in the documented neighbour order of :mod:`planner.grid`. Stale heap entries are skipped lazily.
+``g`` (the node nearer the goal; ``g`` compared to about 2^-(52 - b) relative, ``b`` the bits of a
+cell index), then to the larger flat index ``row * W + col``; successors are generated in the
+documented neighbour order of :mod:`planner.grid`. Stale heap entries are skipped lazily: with a
+consistent heuristic a cell's best entry is popped before its stale ones, so a popped entry of a
+closed cell is stale and an open cell is expanded with its current ``g``.
 
 Speed (the kernel runs at C++ speed; see ``benchmarks/bench_astar.py``):
 
@@ -15,9 +18,12 @@ Speed (the kernel runs at C++ speed; see ``benchmarks/bench_astar.py``):
 * **One move mask per cell** (:func:`planner.grid.move_mask` semantics, built from the problem's
   successor table): bit ``k`` is set when move ``k`` stays on the grid, ends on a passable cell
   and obeys the corner rule, so a successor costs one bit test and one add of a flat offset.
-* ``(g, stamp)`` of a cell share one 16-byte record (one cache line per neighbour visit); heap
-  entries are ``(f, g, cell)`` records in one array; branch-free comparisons, bottom-up pops,
-  and the best successor of each expansion held outside the heap (see :func:`_astar_slice`).
+* ``(g, stamp)`` of a cell share one 16-byte record (one cache line per neighbour visit); a heap
+  entry is two integers, the bits of ``f`` and a key holding the bits of ``g`` with the cell index
+  in its low bits (non-negative doubles order as their bits do, so two integer comparisons order
+  the entries); branch-free comparisons, bottom-up pops, and the best successor of each expansion
+  held outside the heap (see :func:`_astar_slice`). The slice is compiled without numba's
+  reference counting (it allocates nothing).
 
 **Interruptible.** The search runs in bounded slices (:func:`run_in_slices`): between slices
 (about 0.05 s of work each) Python handles Ctrl-C (``KeyboardInterrupt`` propagates) and checks
@@ -34,7 +40,8 @@ import weakref
 from collections.abc import Callable
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import intrinsic
 
 from planner.errors import InputError, SearchStopped
 from planner.grid import NEIGHBOUR_OFFSETS, step_lengths_m
@@ -97,6 +104,22 @@ def run_in_slices(
                                 "stopped", expansions, elapsed)
 
 
+@intrinsic
+def float_bits(typingctx, x):  # noqa: ANN001, ANN201, ARG001
+    """The bits of a double as a signed 64-bit integer (an LLVM bitcast; compiled code only)."""
+    sig = types.int64(types.float64)
+
+    def codegen(context, builder, signature, args):  # noqa: ANN001, ANN202, ARG001
+        return builder.bitcast(args[0], context.get_value_type(types.int64))
+
+    return sig, codegen
+
+
+def index_mask(cells: int) -> int:
+    """Mask of the low bits of a heap key that hold a cell index (``cells`` cells)."""
+    return (1 << max(1, int(cells - 1).bit_length())) - 1
+
+
 @njit(cache=True, inline="always")
 def _octile(r: int, c: int, gr: int, gc: int, cell: float, diag_m1: float) -> float:
     """Octile distance ``cell * (max + (d - 1) * min)``, ``d`` the diagonal/straight cost ratio."""
@@ -138,34 +161,32 @@ def mask_from_successors(succ: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True, inline="always")
-def _before(fa: float, ga: float, va: float, fb: float, gb: float, vb: float) -> bool:
-    """Heap order: smaller f, then larger g, then smaller flat index (branch-free: the outcome is
-    data-dependent, so a mispredicted branch costs more than evaluating every comparison)."""
-    return (fa < fb) | ((fa == fb) & ((ga > gb) | ((ga == gb) & (va < vb))))
+def _before(fa: int, ka: int, fb: int, kb: int) -> bool:
+    """Heap order: smaller ``f``, then larger key (larger ``g``, then larger cell); branch-free (the
+    outcome is data-dependent, so a mispredicted branch costs more than both comparisons)."""
+    return (fa < fb) | ((fa == fb) & (ka > kb))
 
 
 @njit(cache=True, inline="always")
-def _heap_push(heap: np.ndarray, size: int, f: float, g: float, v: float) -> int:
-    """Push ``(f, g, v)`` onto the binary heap of ``size`` entries; return the new size."""
-    _sift_up(heap, size, f, g, v)
-    return size + 1
-
-
-@njit(cache=True, inline="always")
-def _sift_up(heap: np.ndarray, i: int, f: float, g: float, v: float) -> None:
-    """Place ``(f, g, v)`` at the hole ``i`` or above it, moving larger parents down."""
+def _sift_up(heap: np.ndarray, i: int, f: int, k: int) -> None:
+    """Place ``(f, k)`` at the hole ``i`` or above it, moving larger parents down."""
     while i > 0:
         p = (i - 1) >> 1
-        if _before(f, g, v, heap[p, 0], heap[p, 1], heap[p, 2]):
+        if _before(f, k, heap[p, 0], heap[p, 1]):
             heap[i, 0] = heap[p, 0]
             heap[i, 1] = heap[p, 1]
-            heap[i, 2] = heap[p, 2]
             i = p
         else:
             break
     heap[i, 0] = f
-    heap[i, 1] = g
-    heap[i, 2] = v
+    heap[i, 1] = k
+
+
+@njit(cache=True, inline="always")
+def _heap_push(heap: np.ndarray, size: int, f: int, k: int) -> int:
+    """Push ``(f, k)`` onto the binary heap of ``size`` entries; return the new size."""
+    _sift_up(heap, size, f, k)
+    return size + 1
 
 
 @njit(cache=True, inline="always")
@@ -184,25 +205,25 @@ def _heap_pop(heap: np.ndarray, size: int) -> int:
         if c >= size:
             break
         if c + 1 < size:
-            c += int(_before(heap[c + 1, 0], heap[c + 1, 1], heap[c + 1, 2], heap[c, 0], heap[c, 1], heap[c, 2]))
+            c += int(_before(heap[c + 1, 0], heap[c + 1, 1], heap[c, 0], heap[c, 1]))
         heap[i, 0] = heap[c, 0]
         heap[i, 1] = heap[c, 1]
-        heap[i, 2] = heap[c, 2]
         i = c
-    _sift_up(heap, i, heap[size, 0], heap[size, 1], heap[size, 2])
+    _sift_up(heap, i, heap[size, 0], heap[size, 1])
     return size
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False, error_model="numpy")
 def _astar_slice(
-    mask: np.ndarray, deltas: np.ndarray, rec: np.ndarray, parent: np.ndarray, heap: np.ndarray,
-    ints: np.ndarray, step: np.ndarray, goal: int, width: int, cell: float, diag_m1: float,
-    budget: int,
+    mask: np.ndarray, deltas: np.ndarray, rec: np.ndarray, recbits: np.ndarray, parent: np.ndarray,
+    heap: np.ndarray, ints: np.ndarray, step: np.ndarray, goal: int, width: int, cell: float,
+    diag_m1: float, vmask: int, budget: int,
 ) -> int:
     """At most ``budget`` expansions of A*; returns a status (RUNNING, FOUND, NO_PATH, GROW).
 
-    ``rec[v] = (g, stamp)``; ``ints = [heap size, expansions, open stamp]`` (the closed stamp is
-    the open stamp + 1). ``heap[i] = (f, g, v)``. GROW asks the caller for a larger heap.
+    ``rec[v] = (g, stamp)`` (``recbits`` its int64 view); ``ints = [heap size, expansions, open
+    stamp]`` (the closed stamp is the open stamp + 1). ``heap[i] = (bits of f, key)`` with key
+    ``(bits of g) & ~vmask | cell``. GROW asks the caller for a larger heap.
 
     The best successor of an expansion is held outside the heap (``hold``) and is popped without
     touching the heap when it comes before the heap's root, which on a grid is most expansions
@@ -219,22 +240,21 @@ def _astar_slice(
     gc = goal - gr * width
     status = NO_PATH
     held = False
-    hf = hg = hv = 0.0
+    hf = hk = np.int64(0)
     while held or size > 0:
         if budget <= 0 or size + 9 > cap:
             status = RUNNING if budget <= 0 else GROW
             break
-        if held and (size == 0 or _before(hf, hg, hv, heap[0, 0], heap[0, 1], heap[0, 2])):
-            g0 = hg
-            q = int(hv)
+        if held and (size == 0 or _before(hf, hk, heap[0, 0], heap[0, 1])):
+            q = hk & vmask
             held = False
         else:
-            g0 = heap[0, 1]
-            q = int(heap[0, 2])
+            q = heap[0, 1] & vmask
             size = _heap_pop(heap, size)
-        if rec[q, 1] == closed_s or g0 > rec[q, 0]:
-            continue
+        if rec[q, 1] == closed_s:
+            continue  # a stale entry (see the module docstring)
         rec[q, 1] = closed_s
+        g0 = rec[q, 0]
         expansions += 1
         budget -= 1
         if q == goal:
@@ -255,26 +275,26 @@ def _astar_slice(
             if st < open_s:
                 rec[j, 1] = open_s
             parent[j] = q
-            nf = ng + _octile(qr + DR[k], qc + DC[k], gr, gc, cell, diag_m1)
-            fj = float(j)
+            fj = float_bits(ng + _octile(qr + DR[k], qc + DC[k], gr, gc, cell, diag_m1))
+            kj = (recbits[j, 0] & ~vmask) | j
             if not held:
-                hf, hg, hv = nf, ng, fj
+                hf, hk = fj, kj
                 held = True
-            elif _before(nf, ng, fj, hf, hg, hv):
-                size = _heap_push(heap, size, hf, hg, hv)
-                hf, hg, hv = nf, ng, fj
+            elif _before(fj, kj, hf, hk):
+                size = _heap_push(heap, size, hf, hk)
+                hf, hk = fj, kj
             else:
-                size = _heap_push(heap, size, nf, ng, fj)
+                size = _heap_push(heap, size, fj, kj)
     if held:
-        size = _heap_push(heap, size, hf, hg, hv)
+        size = _heap_push(heap, size, hf, hk)
     ints[0] = size
     ints[1] = expansions
     return status
 
 
 @njit(cache=True)
-def _astar_begin(rec: np.ndarray, heap: np.ndarray, ints: np.ndarray, start: int, goal: int,
-                 width: int, cell: float, diag_m1: float) -> None:
+def _astar_begin(rec: np.ndarray, recbits: np.ndarray, heap: np.ndarray, ints: np.ndarray, start: int,
+                 goal: int, width: int, cell: float, diag_m1: float, vmask: int) -> None:
     """Start a new call: a fresh pair of stamps, the start cell on the heap."""
     ints[2] += 2
     open_s = float(ints[2])
@@ -282,9 +302,8 @@ def _astar_begin(rec: np.ndarray, heap: np.ndarray, ints: np.ndarray, start: int
     rec[start, 1] = open_s
     gr = goal // width
     sr = start // width
-    heap[0, 0] = _octile(sr, start - sr * width, gr, goal - gr * width, cell, diag_m1)
-    heap[0, 1] = 0.0
-    heap[0, 2] = float(start)
+    heap[0, 0] = float_bits(_octile(sr, start - sr * width, gr, goal - gr * width, cell, diag_m1))
+    heap[0, 1] = (recbits[start, 0] & ~vmask) | start
     ints[0] = 1
     ints[1] = 0
 
@@ -307,8 +326,10 @@ class AStarWorkspace:
         self.deltas = (NEIGHBOUR_OFFSETS[:, 0] * self.width + NEIGHBOUR_OFFSETS[:, 1]).astype(np.int64)
         self.rec = np.empty((n, 2))
         self.rec[:, 1] = -1.0  # no stamp of any call
+        self.recbits = self.rec.view(np.int64)
+        self.vmask = index_mask(n)
         self.parent = np.empty(n, np.int64)
-        self.heap = np.empty((1024, 2 + 1))
+        self.heap = np.empty((1024, 2), np.int64)
         self.ints = np.zeros(3, np.int64)
         self.busy = threading.Lock()
 
@@ -325,17 +346,19 @@ class AStarWorkspace:
             self.rec[:, 1] = -1.0
             self.ints[2] = 0
         step = np.ascontiguousarray(step, dtype=np.float64)
-        _astar_begin(self.rec, self.heap, self.ints, start, goal, self.width, cell, diag_m1)
+        _astar_begin(self.rec, self.recbits, self.heap, self.ints, start, goal, self.width, cell, diag_m1,
+                     self.vmask)
         status = [RUNNING]
 
         def one_slice(budget: int) -> tuple[bool, int]:
             end = int(self.ints[1]) + budget
             while True:
-                status[0] = _astar_slice(self.mask, self.deltas, self.rec, self.parent, self.heap, self.ints,
-                                         step, goal, self.width, cell, diag_m1, end - int(self.ints[1]))
+                status[0] = _astar_slice(self.mask, self.deltas, self.rec, self.recbits, self.parent, self.heap,
+                                         self.ints, step, goal, self.width, cell, diag_m1, self.vmask,
+                                         end - int(self.ints[1]))
                 if status[0] != GROW:
                     return status[0] != RUNNING, int(self.ints[1])
-                grown = np.empty((2 * self.heap.shape[0], 3))
+                grown = np.empty((2 * self.heap.shape[0], 2), np.int64)
                 grown[: self.heap.shape[0]] = self.heap
                 self.heap = grown
 

@@ -6,8 +6,8 @@ goal-distances and the rover's moving start only enters through the heuristic; a
 ``k_m`` keeps the keys already in the priority queue lower bounds after the start moves, so the
 queue never has to be re-sorted.
 
-Graph. The same 8-connected grid graph as :func:`planner.grid.neighbour_table` and
-:func:`planner.astar.astar_kernel`: a move exists between two passable cells one step apart,
+Graph. The same 8-connected grid graph as :func:`planner.grid.neighbour_table` (and so
+:mod:`planner.astar`): a move exists between two passable cells one step apart,
 costs its step length (1 or sqrt(2) times the cell size), and is generated in the documented
 neighbour order of :mod:`planner.grid`. The graph is undirected (the corner rule names the same
 two side cells from either end), so predecessors and successors are the same moves.

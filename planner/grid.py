@@ -140,6 +140,19 @@ def neighbour_table(passable: np.ndarray, corner_cutting: bool = False) -> np.nd
     return table.reshape(h * w, 8)
 
 
+def move_mask(passable: np.ndarray, corner_cutting: bool = False) -> np.ndarray:
+    """Per-cell move mask of the 8-connected grid graph: bit ``k`` of ``mask[i]`` is set when move
+    ``k`` of :data:`NEIGHBOUR_OFFSETS` from flat cell ``i`` is allowed (the rules of
+    :func:`neighbour_table`, which it is built from).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``uint8`` array of shape ``(H * W,)``.
+    """
+    return np.packbits(neighbour_table(passable, corner_cutting) >= 0, axis=1, bitorder="little")[:, 0]
+
+
 def step_lengths_m(cell_size_m: float) -> np.ndarray:
     """Horizontal length in metres of each of the 8 moves (cell size, or sqrt(2) x cell size)."""
     return STEP_FACTORS * float(cell_size_m)

@@ -1,5 +1,7 @@
 """Expansions and paths of every single-path search are unchanged against fixtures recorded from
-the kernels before the sub-linear selection (commit 901961e): same expansions, same path.
+the kernels before the sub-linear selection (commit 901961e): same expansions, same path. The
+``astar`` entries were re-recorded when its heap moved to integer keys (ties on ``f`` and ``g``
+now go to the larger cell index; 9 of 108 cases expand or return a different shortest path).
 
 ``tests/data/search_fixtures.json`` maps a case to ``{algorithm: [expansions, path hash]}``; the
 hash is the first 16 hex digits of the SHA-256 of the path's ``(N, 2)`` int64 cells.

@@ -24,7 +24,8 @@ from planner.astar_po import (
 from planner.errors import InputError
 from planner.grid import step_lengths_m
 from planner.plan import plan, prepare
-from planner.po_flat import NCRIT, _front_enter, _front_leave, _pool_add, _pool_remove, _probe, _select
+from planner.po_flat_front import _front_enter, _front_leave, _probe
+from planner.po_flat_pool import NCRIT, _pool_add, _pool_remove, _select
 
 
 class FlatOpenList:

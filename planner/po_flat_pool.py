@@ -1,0 +1,179 @@
+"""The selection pool of the flat kernel (:mod:`planner.po_flat`): members' criteria in dense
+columns, their exact ranges, entry and removal, and the paper's selection over them."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from planner.po_reference import MODE_MATLAB
+
+#: Criteria columns of the pool (``g, h, e, s``).
+NCRIT = 4
+#: Members whose approximate score is within this (plus :data:`KEY_ROUNDING`) of the smallest are
+#: scored exactly; larger than twice the approximation's error (about 1e-14) plus the key rounding.
+SCORE_SLACK = 1e-8
+#: Low bits of a score key that hold the member's position (:func:`_min_key`).
+INDEX_BITS = 20
+_INDEX_MASK = (1 << INDEX_BITS) - 1
+#: Largest amount a key rounds a score (in [0, 4]) down: ``2**INDEX_BITS`` ulps of 4.
+KEY_ROUNDING = 2.0**INDEX_BITS * 2.0**-50
+#: Bits of ``+inf`` as a signed 64-bit integer (the largest key of a non-negative double).
+INF_BITS = 0x7FF0000000000000
+_SIGN_FLIP = 0x7FFFFFFFFFFFFFFF
+#: Fast-math flags that let the scans vectorise without changing what they compute here: no NaN or
+#: inf among the criteria, and no re-association (each term keeps its ``(x - lo) * r`` form).
+_SAFE_FAST = {"nnan", "ninf", "nsz", "contract"}
+
+
+@njit(cache=True, inline="always")
+def _okey(b: int) -> int:
+    """Order-preserving map of a double's bits to a signed integer (an involution)."""
+    return b ^ ((b >> 63) & _SIGN_FLIP)
+
+
+@njit(cache=True, inline="always")
+def _column_range(xbits: np.ndarray, c: int, count: int, lohibits: np.ndarray) -> None:
+    """Exact min and max of column ``c`` over the ``count`` members into ``lohi[:, c]``: one vector
+    pass over the integer keys of the doubles (``xbits``, ``lohibits``: int64 views of x, lohi)."""
+    lo = np.int64(INF_BITS)
+    hi = -np.int64(INF_BITS)
+    for i in range(count):
+        kx = _okey(xbits[c, i])
+        lo = min(kx, lo)
+        hi = max(kx, hi)
+    lohibits[0, c] = _okey(lo)
+    lohibits[1, c] = _okey(hi)
+
+
+@njit(cache=True, fastmath=_SAFE_FAST, inline="always")
+def _approx_scores(x: np.ndarray, count: int, lohi: np.ndarray, r0: float, r1: float, r2: float,
+                   r3: float, buf: np.ndarray) -> None:
+    """``buf[i]`` = approximate normalised sum of member ``i`` (exact to about 1e-14): one vector pass."""
+    l0, l1, l2, l3 = lohi[0, 0], lohi[0, 1], lohi[0, 2], lohi[0, 3]
+    for i in range(count):
+        buf[i] = (x[0, i] - l0) * r0 + (x[1, i] - l1) * r1 + (x[2, i] - l2) * r2 + (x[3, i] - l3) * r3
+
+
+@njit(cache=True, inline="always")
+def _min_key(bits: np.ndarray, count: int) -> int:
+    """Smallest key ``(bits[i] with the low INDEX_BITS replaced by i)`` of ``count`` non-negative
+    doubles (``bits``: their int64 view): one vector pass. Non-negative doubles order as their bits
+    do, so the key orders the members by their value rounded down by at most
+    :data:`KEY_ROUNDING`, then by position."""
+    k1 = np.int64(INF_BITS)
+    for i in range(count):
+        key = (bits[i] & ~_INDEX_MASK) | (i & _INDEX_MASK)
+        k1 = min(key, k1)
+    return k1
+
+
+@njit(cache=True, fastmath=_SAFE_FAST, inline="always")
+def _count_at_most(buf: np.ndarray, count: int, limit: float) -> int:
+    """Members with ``buf[i] <= limit``: one vector pass."""
+    n = 0
+    for i in range(count):
+        n += np.int64(buf[i] <= limit)
+    return n
+
+
+@njit(cache=True, inline="always")
+def _exact_score(x: np.ndarray, i: int, lohi: np.ndarray) -> float:
+    """The reference's score of member ``i``: ``sum((x - lo) / span)`` over the criteria with a span."""
+    score = 0.0
+    for c in range(NCRIT):
+        span = lohi[1, c] - lohi[0, c]
+        if span > 0:
+            score += (x[c, i] - lohi[0, c]) / span
+    return score
+
+
+@njit(cache=True, inline="always")
+def _refresh(xbits: np.ndarray, count: int, lohibits: np.ndarray, dirty: np.ndarray) -> None:
+    """Recompute the ranges of the columns whose extreme member left."""
+    for c in range(NCRIT):
+        if dirty[c]:
+            _column_range(xbits, c, count, lohibits)
+            dirty[c] = False
+
+
+@njit(cache=True, inline="always")
+def _inverse_span(lohi: np.ndarray, c: int) -> float:
+    span = lohi[1, c] - lohi[0, c]
+    return 1.0 / span if span > 0 else 0.0
+
+
+@njit(cache=True, inline="always")
+def _select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray, count: int,
+            lohi: np.ndarray, lohibits: np.ndarray, dirty: np.ndarray, buf: np.ndarray,
+            bufbits: np.ndarray, conv: np.ndarray, convbits: np.ndarray, mode: int) -> int:
+    """The pool member the rule expands (see the module docstring); returns its cell.
+
+    ``buf`` holds the approximate scores (pool-sized); ``conv`` is one double and ``convbits`` its
+    int64 view. Every ``*bits`` array is the int64 view of its namesake, made once by the caller
+    (a view made here would cost two atomic reference-count updates per call).
+    """
+    if count == 1:
+        return pid[0]
+    if mode == MODE_MATLAB:  # the smallest g, ties to the earliest entry
+        best = 0
+        for i in range(1, count):
+            if x[0, i] < x[0, best] or (x[0, i] == x[0, best] and pord[i] < pord[best]):
+                best = i
+        return pid[best]
+    _refresh(xbits, count, lohibits, dirty)
+    _approx_scores(x, count, lohi, _inverse_span(lohi, 0), _inverse_span(lohi, 1), _inverse_span(lohi, 2),
+                   _inverse_span(lohi, 3), buf)
+    k1 = _min_key(bufbits, count)
+    convbits[0] = k1 & ~_INDEX_MASK
+    limit = conv[0] + KEY_ROUNDING + SCORE_SLACK  # every score that can be the smallest is below
+    if count <= _INDEX_MASK + 1 and _count_at_most(buf, count, limit) == 1:
+        return pid[k1 & _INDEX_MASK]  # the only member near the smallest score: the exact argmin
+    best = -1
+    best_score = np.inf
+    for i in range(count):
+        if buf[i] <= limit:
+            s = _exact_score(x, i, lohi)
+            if s < best_score or (s == best_score and pord[i] < pord[best]):
+                best = i
+                best_score = s
+    return pid[best]
+
+
+@njit(cache=True, inline="always")
+def _pool_add(v: int, cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pid: np.ndarray,
+              pord: np.ndarray, pos: np.ndarray, count: int, lohi: np.ndarray, dirty: np.ndarray) -> int:
+    """Append cell ``v`` to the pool; returns the new count."""
+    for c in range(NCRIT):
+        val = cn[v, c]
+        x[c, count] = val
+        if not dirty[c]:
+            if val < lohi[0, c] or count == 0:
+                lohi[0, c] = val
+            if val > lohi[1, c] or count == 0:
+                lohi[1, c] = val
+    pid[count] = v
+    pord[count] = order_of[v]
+    pos[v] = count
+    return count + 1
+
+
+@njit(cache=True, inline="always")
+def _pool_remove(v: int, x: np.ndarray, pid: np.ndarray, pord: np.ndarray, pos: np.ndarray,
+                 count: int, lohi: np.ndarray, dirty: np.ndarray) -> int:
+    """Remove cell ``v`` from the pool (the last member fills its place); returns the new count."""
+    p = pos[v]
+    for c in range(NCRIT):
+        val = x[c, p]
+        if val == lohi[0, c] or val == lohi[1, c]:
+            dirty[c] = True
+    last = count - 1
+    if p != last:
+        for c in range(NCRIT):
+            x[c, p] = x[c, last]
+        w = pid[last]
+        pid[p] = w
+        pord[p] = pord[last]
+        pos[w] = p
+    pos[v] = -1
+    return last
