@@ -119,6 +119,18 @@ def test_sweep_fingerprint_covers_every_module_an_item_runs() -> None:
     assert len(files) > 20 and not missing, f"not in INPUT_FILES: {missing}"
 
 
+def test_every_benchmark_imports() -> None:
+    # a benchmark that no longer imports (a planner name it used was removed) fails here, not in a
+    # reader's hands: import each one (their work runs under ``main()`` only)
+    import subprocess
+    import sys
+
+    names = sorted(p.stem for p in (ROOT / "benchmarks").glob("*.py") if p.stem != "__init__")
+    code = "import importlib, sys\nfor n in sys.argv[1:]:\n    importlib.import_module('benchmarks.' + n)\n"
+    proc = subprocess.run([sys.executable, "-c", code, *names], capture_output=True, text=True, cwd=ROOT)
+    assert len(names) > 15 and proc.returncode == 0, proc.stderr[-2000:]
+
+
 def test_logs_folder_kept_but_ignored() -> None:
     assert (ROOT / "logs" / ".gitkeep").exists()
     ignore = (ROOT / ".gitignore").read_text().splitlines()
