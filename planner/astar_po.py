@@ -92,14 +92,14 @@ from planner.po_tree import _select_indexed, build_tree
 from planner.problem import SearchOutput, SearchProblem
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)  # allocates nothing; no reference counting (see planner.po_flat)
 def _paper_slice(
     succ: np.ndarray, step: np.ndarray, h: np.ndarray, e: np.ndarray, s_in: np.ndarray,
     use_solar: bool, goal: int, mode: int, width: int, rect: np.ndarray, links: np.ndarray,
     leaf_of: np.ndarray, g: np.ndarray, parent: np.ndarray, state: np.ndarray, infront: np.ndarray,
     order_of: np.ndarray, cn: np.ndarray, wl: np.ndarray, omin: np.ndarray, omax: np.ndarray,
     fmin: np.ndarray, fmax: np.ndarray, stack_n: np.ndarray, stack_b: np.ndarray, out: np.ndarray,
-    ints: np.ndarray, budget: int,
+    seeds: np.ndarray, ints: np.ndarray, budget: int,
 ) -> int:
     """At most ``budget`` expansions of Alg. 1 (see :func:`paper_kernel`); returns a status.
 
@@ -111,7 +111,6 @@ def _paper_slice(
     counter = ints[1]
     expansions = ints[2]
     status = NO_PATH
-    seeds = np.empty(8, np.int64)
     nseeds = 0
     while m > 0:
         if budget <= 0:
@@ -215,7 +214,8 @@ class PaperSearch:
         self.fmax = np.full((fn, kk), -np.inf)
         self.tree = (rect, links, leaf_of)
         self.stack_n = np.empty(256, np.int64)
-        self.stack_b = np.empty(256)  # [0, 128) DFS stack, [128, 144) scratch, [240, 256) bound coefficients
+        self.stack_b = np.empty(256)  # [0, 128) DFS stack, [128, 144) scratch, [224, 256) bound coefficients
+        self.seeds = np.empty(8, np.int64)  # the cells the last expansion opened
         self.out = np.empty(n if keep_front else 1, np.int64)  # scratch list of cells
         self.ints = np.zeros(3, np.int64)
         self.status = RUNNING
@@ -245,7 +245,7 @@ class PaperSearch:
             self.status = _paper_slice(
                 *self.static, *self.tree, self.g, self.parent, self.state, self.infront, self.order_of,
                 self.cn, self.wl, self.omin, self.omax, self.fmin, self.fmax, self.stack_n, self.stack_b,
-                self.out, self.ints, int(budget))
+                self.out, self.seeds, self.ints, int(budget))
         return self.status != RUNNING, self.expansions
 
     def path(self) -> np.ndarray:

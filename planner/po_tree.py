@@ -185,7 +185,8 @@ def _bound_coefficients(amin: np.ndarray, amax: np.ndarray, lo: np.ndarray, span
     if mode == MODE_MATLAB:
         coef[0] = 1.0
         return 0.0
-    w = np.zeros(k)
+    w = coef[k + 2:]  # scratch past the coefficients (no allocation: the slice runs without NRT)
+    w[:] = 0.0
     for c in range(k):
         if span[c] > 0:
             w[c] = 1.0 / span[c]
@@ -233,7 +234,7 @@ def _select_indexed(cn: np.ndarray, mem: np.ndarray, order_of: np.ndarray, amin:
     """
     lo = stack_b[-8:-4]
     span = stack_b[-4:]
-    coef = stack_b[-16:-8]
+    coef = stack_b[-32:-8]  # k + 2 coefficients, then k scratch
     for c in range(k):
         lo[c] = amin[0, c]
         span[c] = amax[0, c] - amin[0, c]
