@@ -155,7 +155,7 @@ class FlatSearch:
         self.x = np.empty((NCRIT, n))
         self.pid = np.empty(n, np.int64)
         self.pord = np.empty(n, np.int64)
-        self.lohi = np.zeros((2, NCRIT))
+        self.lohi = np.zeros((4, NCRIT))  # min, max, members at the min, at the max
         self.dirty = np.zeros(NCRIT, np.bool_)
         self.buf = np.empty(n)
         self.tmp = np.empty(n if keep_front else 1, np.int64)

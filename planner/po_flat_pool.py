@@ -33,17 +33,26 @@ def _okey(b: int) -> int:
 
 
 @njit(cache=True, inline="always")
-def _column_range(xbits: np.ndarray, c: int, count: int, lohibits: np.ndarray) -> None:
-    """Exact min and max of column ``c`` over the ``count`` members into ``lohi[:, c]``: one vector
-    pass over the integer keys of the doubles (``xbits``, ``lohibits``: int64 views of x, lohi)."""
+def _column_range(xbits: np.ndarray, c: int, count: int, lohibits: np.ndarray, lohi: np.ndarray) -> None:
+    """Exact min and max of column ``c`` over the ``count`` members into ``lohi[:2, c]`` and how many
+    members attain each into ``lohi[2:, c]``: vector passes over the integer keys of the doubles
+    (``xbits``, ``lohibits``: int64 views of x, lohi)."""
     lo = np.int64(INF_BITS)
     hi = -np.int64(INF_BITS)
     for i in range(count):
         kx = _okey(xbits[c, i])
         lo = min(kx, lo)
         hi = max(kx, hi)
+    nlo = np.int64(0)
+    nhi = np.int64(0)
+    for i in range(count):
+        kx = _okey(xbits[c, i])
+        nlo += np.int64(kx == lo)
+        nhi += np.int64(kx == hi)
     lohibits[0, c] = _okey(lo)
     lohibits[1, c] = _okey(hi)
+    lohi[2, c] = nlo
+    lohi[3, c] = nhi
 
 
 @njit(cache=True, fastmath=_SAFE_FAST, inline="always")
@@ -89,11 +98,11 @@ def _exact_score(x: np.ndarray, i: int, lohi: np.ndarray) -> float:
 
 
 @njit(cache=True, inline="always")
-def _refresh(xbits: np.ndarray, count: int, lohibits: np.ndarray, dirty: np.ndarray) -> None:
-    """Recompute the ranges of the columns whose extreme member left."""
+def _refresh(xbits: np.ndarray, count: int, lohibits: np.ndarray, lohi: np.ndarray, dirty: np.ndarray) -> None:
+    """Recompute the ranges of the columns whose last member at an extreme left."""
     for c in range(NCRIT):
         if dirty[c]:
-            _column_range(xbits, c, count, lohibits)
+            _column_range(xbits, c, count, lohibits, lohi)
             dirty[c] = False
 
 
@@ -121,7 +130,7 @@ def _select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray,
             if x[0, i] < x[0, best] or (x[0, i] == x[0, best] and pord[i] < pord[best]):
                 best = i
         return pid[best]
-    _refresh(xbits, count, lohibits, dirty)
+    _refresh(xbits, count, lohibits, lohi, dirty)
     _approx_scores(x, count, lohi, _inverse_span(lohi, 0), _inverse_span(lohi, 1), _inverse_span(lohi, 2),
                    _inverse_span(lohi, 3), buf)
     k1 = _min_key(bufbits, count)
@@ -143,15 +152,25 @@ def _select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray,
 @njit(cache=True, inline="always")
 def _pool_add(v: int, cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pid: np.ndarray,
               pord: np.ndarray, pos: np.ndarray, count: int, lohi: np.ndarray, dirty: np.ndarray) -> int:
-    """Append cell ``v`` to the pool; returns the new count."""
+    """Append cell ``v`` to the pool; returns the new count.
+
+    ``lohi`` rows: each column's min, max, and the number of members at the min and at the max
+    (a column is marked ``dirty``, to be rescanned, only when the last member at an extreme leaves).
+    """
     for c in range(NCRIT):
         val = cn[v, c]
         x[c, count] = val
         if not dirty[c]:
-            if val < lohi[0, c] or count == 0:
+            if count == 0 or val < lohi[0, c]:
                 lohi[0, c] = val
-            if val > lohi[1, c] or count == 0:
+                lohi[2, c] = 1.0
+            elif val == lohi[0, c]:
+                lohi[2, c] += 1.0
+            if count == 0 or val > lohi[1, c]:
                 lohi[1, c] = val
+                lohi[3, c] = 1.0
+            elif val == lohi[1, c]:
+                lohi[3, c] += 1.0
     pid[count] = v
     pord[count] = order_of[v]
     pos[v] = count
@@ -164,9 +183,16 @@ def _pool_remove(v: int, x: np.ndarray, pid: np.ndarray, pord: np.ndarray, pos: 
     """Remove cell ``v`` from the pool (the last member fills its place); returns the new count."""
     p = pos[v]
     for c in range(NCRIT):
-        val = x[c, p]
-        if val == lohi[0, c] or val == lohi[1, c]:
-            dirty[c] = True
+        if not dirty[c]:
+            val = x[c, p]
+            if val == lohi[0, c]:
+                lohi[2, c] -= 1.0
+                if lohi[2, c] == 0.0:
+                    dirty[c] = True
+            if val == lohi[1, c]:
+                lohi[3, c] -= 1.0
+                if lohi[3, c] == 0.0:
+                    dirty[c] = True
     last = count - 1
     if p != last:
         for c in range(NCRIT):

@@ -42,7 +42,7 @@ class FlatOpenList:
         self.x = np.zeros((NCRIT, n))
         self.pid = np.zeros(n, np.int64)
         self.pord = np.zeros(n, np.int64)
-        self.lohi = np.zeros((2, NCRIT))
+        self.lohi = np.zeros((4, NCRIT))
         self.dirty = np.zeros(NCRIT, np.bool_)
         self.buf = np.zeros(n)
         self.tmp = np.zeros(n, np.int64)
@@ -115,7 +115,8 @@ def test_flat_selection_equals_scratch(m: int, k: int, seed: int, mode: int) -> 
         assert ol.select() == cells[select(crit, ol.order_of[cells], mode)]
         if mode != MODE_MATLAB:  # ranges not marked for recomputation are the pool's exact min and max
             members = ol.cn[sorted(ol.pool())]
-            exact = np.stack([members.min(axis=0), members.max(axis=0)])
+            lo, hi = members.min(axis=0), members.max(axis=0)
+            exact = np.stack([lo, hi, (members == lo).sum(axis=0), (members == hi).sum(axis=0)])
             kept = ~ol.dirty
             assert np.array_equal(ol.lohi[:, kept], exact[:, kept])
             assert ol.count == 1 or kept.all()  # a selection among several refreshes them
