@@ -1,17 +1,21 @@
 """The flat kernel of ``astar-norm`` / ``astar-po`` / ``astar-po-matlab``: the selection pool (the
 open list, or its Pareto front) held as dense criterion columns and scanned with vector instructions.
 
-The searches' open lists are short compared with the grid (about 100 cells on ``mars``, 650 on the
-1000x1000 goal map of ``benchmarks/bench_scale.py``; the front holds 60-80 % of them), so a scan of a
-few contiguous columns beats any index over them. Every choice is the one of recomputing the front
-and the normalisation from scratch (:func:`planner.po_reference.select`):
+The searches' open lists are short compared with the grid (about 100 cells on ``mars``; 650 in the
+first 100 000 expansions of the 1000x1000 goal map of ``benchmarks/bench_scale.py``, up to about
+10 000 later; the front holds 60-80 % of them), and their normalised sums are nearly level (on that
+map, bounding boxes of 32 or 128 members sorted by entry, cell, ``g`` or ``g + h`` ruled out 0-13 %
+of the members after a few million expansions, and a heap of linear keys had to be rebuilt in a
+quarter of the expansions as the ranges moved), so a scan of a few contiguous columns beats an
+index over them. Every choice is the one of recomputing the front and the normalisation from
+scratch (:func:`planner.po_reference.select`):
 
 * **Pool** (:func:`_pool_add`, :func:`_pool_remove`): the members' criteria ``(g, h, e, s)`` in four
   contiguous columns (``s = 0`` without the solar criterion: a zero-range criterion contributes
   nothing to a score and never decides a dominance), their cells and entry orders beside them;
-  removal moves the last member into the hole. The range ``[lo, hi]`` of each column is widened
-  on entry and recomputed (one vector pass over the column) only when a member that attained it
-  leaves.
+  removal moves the last member into the hole. The range ``[lo, hi]`` of each column, and how
+  many members attain each end, are updated on entry and removal; the column is rescanned (one
+  vector pass) only when the last member at an end leaves.
 * **Selection** (:func:`_select`): one vector pass computes every member's normalised sum with
   multiplications by ``1 / span`` instead of divisions (exact to about ``1e-14``), a second the
   smallest key (the score's bits, whose order is the order of non-negative doubles, with the
@@ -30,7 +34,8 @@ and the normalisation from scratch (:func:`planner.po_reference.select`):
 
 Cost per expansion (``m`` open cells, ``F`` front cells): ``astar-norm`` ``O(m)`` vector work
 (about 0.5 ns per member on this machine); the front rules ``O(F)`` for the selection and ``O(F)``
-per entering successor. Memory: about 90 bytes per grid cell, allocated lazily (``np.empty``).
+per entering successor. The slice runs without numba's reference counting (see :func:`flat_slice`).
+Memory: about 90 bytes per grid cell, allocated lazily (``np.empty``).
 """
 
 from __future__ import annotations
