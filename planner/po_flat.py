@@ -5,7 +5,7 @@ The searches' open lists are short compared with the grid (about 100 cells on ``
 first 100 000 expansions of the 1000x1000 goal map of ``benchmarks/bench_scale.py``, up to about
 10 000 later; the front holds 60-80 % of them), and their normalised sums are nearly level (on that
 map, bounding boxes of 32 or 128 members sorted by entry, cell, ``g`` or ``g + h`` ruled out 0-13 %
-of the members after a few million expansions, and a heap of linear keys had to be rebuilt in a
+of the members after six million expansions, and a heap of linear keys had to be rebuilt in a
 quarter of the expansions as the ranges moved), so a scan of a few contiguous columns beats an
 index over them. Every choice is the one of recomputing the front and the normalisation from
 scratch (:func:`planner.po_reference.select`):
