@@ -246,7 +246,7 @@ def _warm() -> None:
     succ = np.ascontiguousarray(neighbour_table(np.ones((2, 2), dtype=bool)), dtype=np.int32).copy()
     c = np.ones((4, 8))
     h = backward_heuristics(succ, [c], 3)[0] + tolerances([c], succ, (2, 2))[0]
-    status, sols, st, par, _, _, _ = boa_kernel(succ, c, c, h, h, 0, 3, 1e-9, 0.0, 100)
+    status, sols, st, par, *_ = boa_kernel(succ, c, c, h, h, 0, 3, 1e-9, 0.0, 100)
     _unwind(sols, st, par)
     ltmoa_kernel(succ, np.ones((3, 4, 8)), np.zeros((3, 4)), 0, 3, np.full(3, 1e-9), 0.0, 100)
     _WARM = True
@@ -292,7 +292,7 @@ def run_kernel(succ: np.ndarray, costs: Sequence[np.ndarray], heur: np.ndarray, 
     if not np.isfinite(heur[0, start]):
         return STATUS_OK, np.zeros(0, np.int32), None, None, 0, 0, 0
     if boa:
-        return boa_kernel(succ, costs[0], costs[1], heur[0], heur[1], start, goal, tol[1], eps, int(max_labels))
+        return boa_kernel(succ, costs[0], costs[1], heur[0], heur[1], start, goal, tol[1], eps, int(max_labels))[:7]
     out = ltmoa_kernel(succ, np.stack(costs), np.ascontiguousarray(heur), start, goal, tol, eps, int(max_labels))
     return (*out, -1)
 
