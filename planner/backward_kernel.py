@@ -2,7 +2,7 @@
 :mod:`planner.mosearch`.
 
 The reversed graph is built once per table (:func:`reverse_table`, a CSR of the moves into each
-state) and shared by the objectives; each objective is then one Dijkstra with an indexed binary heap
+state) and shared by the objectives; each objective is then one Dijkstra with an indexed 4-ary heap
 (decrease-key, at most one entry per state). Zero-cost moves are ordinary edges. On a 100x100 map
 this takes about a tenth of the time of building a ``scipy.sparse`` matrix and running
 ``scipy.sparse.csgraph.dijkstra`` per objective, and it never allocates ``O(edges)`` floats.
@@ -45,8 +45,9 @@ def reverse_table(succ):  # noqa: ANN001, ANN201
 def backward_dijkstra(ptr, src, move, cost, goal):  # noqa: ANN001, ANN201
     """Cost-to-``goal`` of every state over the reversed graph (``inf`` where it cannot reach it).
 
-    Indexed binary heap: ``heap``/``key`` hold each queued state and its distance side by side
-    (no indirection in the comparisons), ``pos`` its place (-1 not queued, -2 settled).
+    Indexed 4-ary heap (shallower than a binary one; a node's children are adjacent):
+    ``heap``/``key`` hold each queued state and its distance side by side (no indirection in the
+    comparisons), ``pos`` its place (-1 not queued, -2 settled).
     """
     n = ptr.shape[0] - 1
     dist = np.full(n, np.inf)
@@ -68,16 +69,20 @@ def backward_dijkstra(ptr, src, move, cost, goal):  # noqa: ANN001, ANN201
             kx = key[size]
             i = 0
             while True:
-                c = 2 * i + 1
+                c = 4 * i + 1
                 if c >= size:
                     break
-                if c + 1 < size and key[c + 1] < key[c]:
-                    c += 1
-                if key[c] < kx:
-                    heap[i] = heap[c]
-                    key[i] = key[c]
+                b = c
+                kb = key[c]
+                for q in range(c + 1, min(c + 4, size)):
+                    if key[q] < kb:
+                        b = q
+                        kb = key[q]
+                if kb < kx:
+                    heap[i] = heap[b]
+                    key[i] = kb
                     pos[heap[i]] = i
-                    i = c
+                    i = b
                 else:
                     break
             heap[i] = x
@@ -95,7 +100,7 @@ def backward_dijkstra(ptr, src, move, cost, goal):  # noqa: ANN001, ANN201
                     i = size
                     size += 1
                 while i > 0:  # sift up
-                    p = (i - 1) // 2
+                    p = (i - 1) // 4
                     if key[p] > nd:
                         heap[i] = heap[p]
                         key[i] = key[p]

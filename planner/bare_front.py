@@ -8,10 +8,13 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from planner import mosearch
+from planner.backward_kernel import backward_dijkstra, reverse_table
+from planner.boa_kernel import boa_kernel
 from planner.errors import FrontTooLarge
-from planner.label_heap import BOA_ROW
+from planner.label_heap import BOA_ROW, STATUS_OK
 
 
 def front_on_graph(succ: np.ndarray, costs: Sequence[np.ndarray], start: int, goal: int,
@@ -32,7 +35,15 @@ def front_on_graph(succ: np.ndarray, costs: Sequence[np.ndarray], start: int, go
     if max_labels is None:
         max_labels = mosearch.default_max_labels(len(costs), boa)
     side = int(np.ceil(np.sqrt(succ.shape[0])))
-    tol = mosearch.tolerances(costs, succ, shape or (side, side))
+    rows, cols = shape or (side, side)
+    if boa:  # one compiled call: tolerances, heuristics, BOA* and the solutions' costs
+        status, solg, expanded, generated, peak = _boa_front(succ, costs[0], costs[1], int(start), int(goal),
+                                                             rows + cols, float(epsilon), int(max_labels))
+        if status == mosearch.STATUS_TOO_MANY:
+            raise FrontTooLarge(f"the Pareto search passed its bound of {int(max_labels):,} labels")
+        return {"vectors": solg, "expanded": int(expanded), "generated": int(generated), "open_peak": int(peak),
+                "kernel_bytes": kernel_bytes(int(generated), int(peak), 2)}
+    tol = mosearch.tolerances(costs, succ, (rows, cols))
     heur = mosearch.backward_heuristics(succ, costs, goal)
     status, sols, st, par, expanded, generated, peak = mosearch.run_kernel(succ, costs, heur, start, goal, tol,
                                                                  float(epsilon), max_labels, boa)
@@ -49,6 +60,23 @@ def front_on_graph(succ: np.ndarray, costs: Sequence[np.ndarray], start: int, go
             vectors[:, j] = np.bincount(path[inside], c[a[inside], moves[inside]], minlength=len(sols))
     return {"vectors": vectors, "expanded": int(expanded), "generated": int(generated), "open_peak": int(peak),
             "kernel_bytes": kernel_bytes(int(generated), int(peak), len(costs))}
+
+
+@njit(cache=True)
+def _boa_front(succ, c1, c2, start, goal, span, eps, max_labels):  # noqa: ANN001, ANN202
+    """:func:`planner.mosearch.tolerances`, :func:`planner.mosearch.backward_heuristics` and
+    :func:`planner.boa_kernel.boa_kernel` in one compiled call (same arithmetic, so the same
+    numbers); ``span`` is rows + cols. Returns (status, solution costs, expanded, generated, peak)."""
+    biggest = mosearch._cost_range(succ, c2)[1]
+    tol2 = mosearch.REL_TOL * max(1.0, biggest * span)
+    ptr, src, move = reverse_table(succ)
+    h1 = backward_dijkstra(ptr, src, move, c1, goal)
+    if h1[start] == np.inf:
+        return STATUS_OK, np.zeros((0, 2)), 0, 0, 0
+    h2 = backward_dijkstra(ptr, src, move, c2, goal)
+    status, _, _, _, expanded, generated, peak, solg = boa_kernel(succ, c1, c2, h1, h2, start, goal, tol2, eps,
+                                                                  max_labels)
+    return status, solg, expanded, generated, peak
 
 
 def kernel_bytes(generated: int, open_peak: int, d: int) -> int:
