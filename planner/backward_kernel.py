@@ -15,16 +15,18 @@ from numba import njit
 
 
 @njit(cache=True)
-def reverse_table(succ):  # noqa: ANN001, ANN201
-    """``(ptr, src, move)``: the moves into state ``t`` are ``succ[src[j], move[j]] == t`` for
-    ``ptr[t] <= j < ptr[t + 1]``."""
+def _reverse(succ, cost, with_cost):  # noqa: ANN001, ANN202
+    """:func:`reverse_table` and, with ``with_cost``, the largest ``|cost|`` over the moves (0 without)."""
     n, m = succ.shape
     ptr = np.zeros(n + 1, dtype=np.int64)
+    biggest = 0.0
     for s in range(n):
         for k in range(m):
             t = succ[s, k]
             if t >= 0:
                 ptr[t + 1] += 1
+                if with_cost:
+                    biggest = max(biggest, abs(cost[s, k]))
     for t in range(n):
         ptr[t + 1] += ptr[t]
     fill = ptr[:-1].copy()
@@ -38,7 +40,22 @@ def reverse_table(succ):  # noqa: ANN001, ANN201
                 src[j] = s
                 move[j] = k
                 fill[t] = j + 1
+    return ptr, src, move, biggest
+
+
+@njit(cache=True)
+def reverse_table(succ):  # noqa: ANN001, ANN201
+    """``(ptr, src, move)``: the moves into state ``t`` are ``succ[src[j], move[j]] == t`` for
+    ``ptr[t] <= j < ptr[t + 1]``."""
+    ptr, src, move, _ = _reverse(succ, np.zeros((1, 1)), False)
     return ptr, src, move
+
+
+@njit(cache=True)
+def reverse_table_max(succ, cost):  # noqa: ANN001, ANN201
+    """:func:`reverse_table` plus the largest ``|cost[s, k]|`` over the moves of ``succ`` (0 without
+    moves), from the same pass (what :func:`planner.mosearch.tolerances` needs)."""
+    return _reverse(succ, cost, True)
 
 
 @njit(cache=True)

@@ -11,7 +11,7 @@ import numpy as np
 from numba import njit
 
 from planner import mosearch
-from planner.backward_kernel import backward_dijkstra, reverse_table
+from planner.backward_kernel import backward_dijkstra, reverse_table_max
 from planner.boa_kernel import boa_kernel
 from planner.errors import FrontTooLarge
 from planner.label_heap import BOA_ROW, STATUS_OK
@@ -67,9 +67,8 @@ def _boa_front(succ, c1, c2, start, goal, span, eps, max_labels):  # noqa: ANN00
     """:func:`planner.mosearch.tolerances`, :func:`planner.mosearch.backward_heuristics` and
     :func:`planner.boa_kernel.boa_kernel` in one compiled call (same arithmetic, so the same
     numbers); ``span`` is rows + cols. Returns (status, solution costs, expanded, generated, peak)."""
-    biggest = mosearch._cost_range(succ, c2)[1]
+    ptr, src, move, biggest = reverse_table_max(succ, c2)
     tol2 = mosearch.REL_TOL * max(1.0, biggest * span)
-    ptr, src, move = reverse_table(succ)
     h1 = backward_dijkstra(ptr, src, move, c1, goal)
     if h1[start] == np.inf:
         return STATUS_OK, np.zeros((0, 2)), 0, 0, 0
