@@ -107,8 +107,7 @@ def backward_dijkstra(ptr, src, move, cost, goal):  # noqa: ANN001, ANN201
             pos[x] = i
         for j in range(ptr[u], ptr[u + 1]):
             v = src[j]
-            if pos[v] == -2:
-                continue
+            # no test for settled states: costs are non-negative, so nd >= du >= dist[v] for them
             nd = du + cost[v, move[j]]
             if nd < dist[v]:
                 dist[v] = nd
