@@ -1,7 +1,7 @@
 """BOA* for two objectives (lexicographic open list, one g2_min per state, lazy pruning); see
 :mod:`planner.mosearch`.
 
-The open list is an array-based ``ARITY``-ary heap of rows ``(f1, f2, id, g1, g2)`` ordered
+The open list is an array-based binary heap (:data:`ARITY`) of rows ``(f1, f2, id, g1, g2)`` ordered
 lexicographically by ``(f1, f2, id)`` (ties by creation order), with its own small heap functions
 rather than the generic ones of :mod:`planner.label_heap`, plus one *held* label outside it: the
 smallest successor of the last expansion, when it is smaller than the heap's top (with exact
@@ -20,7 +20,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from planner.label_heap import ARITY, BOA_ROW, STATUS_OK, STATUS_TOO_MANY, grow_f, grow_f2
+from planner.label_heap import BOA_ROW, STATUS_OK, STATUS_TOO_MANY, grow_f, grow_f2
+
+#: Arity of the open list: binary (measured: 8 % faster than 4-ary on ``mars``, as fast on 300x300).
+ARITY = 2
 
 #: Return code of :func:`_boa_loop` when an array is full (``boa_kernel`` grows it and resumes).
 _NEED_ROOM = 2

@@ -24,8 +24,10 @@ chosen by name (:data:`planner.objectives.OBJECTIVE_NAMES`).
   ``s``). The goal's truncated front prunes with ``f``. With three objectives the truncated fronts
   are 2-D staircases (sorted arrays in one pool: a dominance check is a binary search); with four
   or more they are linked lists.
-* **Open lists**: one array-based 4-ary heap of float rows for both searches, ordered
-  lexicographically (BOA*: ``(f1, f2, id)``; LTMOA*: ``(f, id)``); labels grow by doubling.
+* **Open lists**: array-based heaps of float rows ordered lexicographically, so ties go by
+  creation order: BOA* a binary heap over ``(f1, f2, id)`` that keeps the next label out of the
+  heap when an expansion generated it (:mod:`planner.boa_kernel`); LTMOA* the 4-ary heap of
+  :mod:`planner.label_heap` over ``(f, id)``. Labels grow by doubling.
 * **Tolerance**: costs are float sums, so "no better" means "not smaller by more than ``tol[k]``"
   with ``tol = 1e-9 x max(1, largest move cost x (rows + cols))`` per objective
   (:func:`tolerances`); paths whose cost vectors agree within it count as one. The returned front
