@@ -15,18 +15,20 @@ from numba import njit
 
 
 @njit(cache=True)
-def _reverse(succ, cost, with_cost):  # noqa: ANN001, ANN202
-    """:func:`reverse_table` and, with ``with_cost``, the largest ``|cost|`` over the moves (0 without)."""
+def _reverse(succ, c1, c2, with_cost):  # noqa: ANN001, ANN202
+    """:func:`reverse_table` and, with ``with_cost``, the largest ``|c1|`` and ``|c2|`` over the moves."""
     n, m = succ.shape
     ptr = np.zeros(n + 1, dtype=np.int64)
-    biggest = 0.0
+    big1 = 0.0
+    big2 = 0.0
     for s in range(n):
         for k in range(m):
             t = succ[s, k]
             if t >= 0:
                 ptr[t + 1] += 1
                 if with_cost:
-                    biggest = max(biggest, abs(cost[s, k]))
+                    big1 = max(big1, abs(c1[s, k]))
+                    big2 = max(big2, abs(c2[s, k]))
     for t in range(n):
         ptr[t + 1] += ptr[t]
     fill = ptr[:-1].copy()
@@ -40,22 +42,24 @@ def _reverse(succ, cost, with_cost):  # noqa: ANN001, ANN202
                 src[j] = s
                 move[j] = k
                 fill[t] = j + 1
-    return ptr, src, move, biggest
+    return ptr, src, move, big1, big2
 
 
 @njit(cache=True)
 def reverse_table(succ):  # noqa: ANN001, ANN201
     """``(ptr, src, move)``: the moves into state ``t`` are ``succ[src[j], move[j]] == t`` for
     ``ptr[t] <= j < ptr[t + 1]``."""
-    ptr, src, move, _ = _reverse(succ, np.zeros((1, 1)), False)
+    none = np.zeros((1, 1))
+    ptr, src, move, _, _ = _reverse(succ, none, none, False)
     return ptr, src, move
 
 
 @njit(cache=True)
-def reverse_table_max(succ, cost):  # noqa: ANN001, ANN201
-    """:func:`reverse_table` plus the largest ``|cost[s, k]|`` over the moves of ``succ`` (0 without
-    moves), from the same pass (what :func:`planner.mosearch.tolerances` needs)."""
-    return _reverse(succ, cost, True)
+def reverse_table_max(succ, c1, c2):  # noqa: ANN001, ANN201
+    """:func:`reverse_table` plus the largest ``|c1[s, k]|`` and ``|c2[s, k]|`` over the moves of
+    ``succ`` (0 without moves), from the same pass: what :func:`planner.mosearch.tolerances` needs,
+    and the pass brings both cost tables into the cache for the Dijkstras that follow."""
+    return _reverse(succ, c1, c2, True)
 
 
 @njit(cache=True)

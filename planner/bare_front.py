@@ -67,7 +67,7 @@ def _boa_front(succ, c1, c2, start, goal, span, eps, max_labels):  # noqa: ANN00
     """:func:`planner.mosearch.tolerances`, :func:`planner.mosearch.backward_heuristics` and
     :func:`planner.boa_kernel.boa_kernel` in one compiled call (same arithmetic, so the same
     numbers); ``span`` is rows + cols. Returns (status, solution costs, expanded, generated, peak)."""
-    ptr, src, move, biggest = reverse_table_max(succ, c2)
+    ptr, src, move, _, biggest = reverse_table_max(succ, c1, c2)
     tol2 = mosearch.REL_TOL * max(1.0, biggest * span)
     h1 = backward_dijkstra(ptr, src, move, c1, goal)
     if h1[start] == np.inf:

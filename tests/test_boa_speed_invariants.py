@@ -140,8 +140,8 @@ def test_fused_front_on_graph_matches_the_separate_steps(epsilon: float) -> None
         succ, costs[0], costs[1], heur[0], heur[1], start, goal, tol[1], epsilon, 10**9)
     assert np.array_equal(res["vectors"], solg)
     assert (res["expanded"], res["generated"], res["open_peak"]) == (expanded, generated, peak)
-    _, _, _, biggest = reverse_table_max(succ, costs[1])
-    assert biggest == np.abs(costs[1][succ >= 0]).max()
+    biggest = reverse_table_max(succ, costs[0], costs[1])[3:]
+    assert biggest == tuple(np.abs(c[succ >= 0]).max() for c in costs)
 
 
 def test_front_on_graph_unreachable_goal_is_empty() -> None:
