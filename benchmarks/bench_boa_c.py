@@ -3,9 +3,11 @@
 Both searches run on the cell graph of each map (the successor table of :class:`planner.objectives.MoveTables`)
 with the move costs rounded to millimetres (integers, as the C code needs), so both return the same
 front; the script checks that the numbers of front paths agree. Times: the C program's own runtime
-(two backward Dijkstras and BOA*, file reading excluded) against ``pareto``'s heuristics and search on
-the same rounded costs (:func:`planner.bare_front.front_on_graph`, JIT compilation excluded; every run
-starts without the per-problem cache), best of ``--repeat`` each. Also printed: the plain ``search``
+(two backward Dijkstras and BOA*, file reading excluded: it builds its successor and predecessor
+tables while reading) against ``pareto``'s heuristics and search on the same rounded costs
+(:func:`planner.bare_front.front_on_graph`: tolerances, the reversed graph, both Dijkstras, BOA* and
+the cost vectors; JIT compilation excluded; every run starts without the per-problem cache), best
+of ``--repeat`` each, the two programs alternating. Also printed: the plain ``search``
 time on the map's own float costs, and peak memory (the child's max RSS for C; the kernel's
 arrays for ``pareto``).
 

@@ -93,12 +93,24 @@ def backward_dijkstra(ptr, src, move, cost, goal):  # noqa: ANN001, ANN201
                 c = 4 * i + 1
                 if c >= size:
                     break
-                b = c
-                kb = key[c]
-                for q in range(c + 1, min(c + 4, size)):
-                    if key[q] < kb:
-                        b = q
-                        kb = key[q]
+                if c + 3 < size:  # four children: a branch-free minimum
+                    k0 = key[c]
+                    k1 = key[c + 1]
+                    k2 = key[c + 2]
+                    k3 = key[c + 3]
+                    b01 = c + 1 if k1 < k0 else c
+                    m01 = min(k0, k1)
+                    b23 = c + 3 if k3 < k2 else c + 2
+                    m23 = min(k2, k3)
+                    b = b23 if m23 < m01 else b01
+                    kb = min(m01, m23)
+                else:
+                    b = c
+                    kb = key[c]
+                    for q in range(c + 1, size):
+                        if key[q] < kb:
+                            b = q
+                            kb = key[q]
                 if kb < kx:
                     heap[i] = heap[b]
                     key[i] = kb

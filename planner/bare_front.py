@@ -26,7 +26,9 @@ def front_on_graph(succ: np.ndarray, costs: Sequence[np.ndarray], start: int, go
     Returns a dict: ``vectors`` (cost vector of each solution label, in the order found),
     ``expanded``, ``generated``, ``open_peak`` and ``kernel_bytes`` (the bytes of the label and
     open-list arrays at their peak, :func:`kernel_bytes`). ``shape`` is the grid's, for the
-    tolerances (default: a square grid of ``len(succ)`` cells).
+    tolerances (default: a square grid of ``len(succ)`` cells). With two objectives everything
+    after the argument checks is one compiled call (:func:`_boa_front`), and the cost vectors are
+    the kernel's ``(g1, g2)`` of each solution label (the path's move costs summed from the start).
     """
     mosearch._warm()
     succ = np.ascontiguousarray(succ, dtype=np.int32)
