@@ -1,8 +1,10 @@
 """Backward Dijkstra over a successor table, compiled: the exact cost-to-goal heuristics of
 :mod:`planner.mosearch`.
 
-The reversed graph is built once per table (:func:`reverse_table`, a CSR of the moves into each
-state) and shared by the objectives; each objective is then one Dijkstra with an indexed 4-ary heap
+The reversed graph is built once per table and shared by the objectives (:func:`reverse_moves`):
+in one pass over the table as a fixed-width table of the moves into each state when no state has
+more moves into it than the table has columns (grids and the heading lattice), else as a CSR
+(:func:`reverse_table`). Each objective is then one Dijkstra with an indexed 4-ary heap
 (decrease-key, at most one entry per state). Zero-cost moves are ordinary edges. On a 100x100 map
 this takes about a tenth of the time of building a ``scipy.sparse`` matrix and running
 ``scipy.sparse.csgraph.dijkstra`` per objective, and it never allocates ``O(edges)`` floats.
@@ -15,20 +17,15 @@ from numba import njit
 
 
 @njit(cache=True)
-def _reverse(succ, c1, c2, with_cost):  # noqa: ANN001, ANN202
-    """:func:`reverse_table` and, with ``with_cost``, the largest ``|c1|`` and ``|c2|`` over the moves."""
+def _csr(succ):  # noqa: ANN001, ANN202
+    """The CSR of :func:`reverse_table`."""
     n, m = succ.shape
     ptr = np.zeros(n + 1, dtype=np.int64)
-    big1 = 0.0
-    big2 = 0.0
     for s in range(n):
         for k in range(m):
             t = succ[s, k]
             if t >= 0:
                 ptr[t + 1] += 1
-                if with_cost:
-                    big1 = max(big1, abs(c1[s, k]))
-                    big2 = max(big2, abs(c2[s, k]))
     for t in range(n):
         ptr[t + 1] += ptr[t]
     fill = ptr[:-1].copy()
@@ -42,29 +39,70 @@ def _reverse(succ, c1, c2, with_cost):  # noqa: ANN001, ANN202
                 src[j] = s
                 move[j] = k
                 fill[t] = j + 1
-    return ptr, src, move, big1, big2
+    return ptr, src, move
 
 
 @njit(cache=True)
 def reverse_table(succ):  # noqa: ANN001, ANN201
     """``(ptr, src, move)``: the moves into state ``t`` are ``succ[src[j], move[j]] == t`` for
     ``ptr[t] <= j < ptr[t + 1]``."""
-    none = np.zeros((1, 1))
-    ptr, src, move, _, _ = _reverse(succ, none, none, False)
-    return ptr, src, move
+    return _csr(succ)
 
 
 @njit(cache=True)
-def reverse_table_max(succ, c1, c2):  # noqa: ANN001, ANN201
-    """:func:`reverse_table` plus the largest ``|c1[s, k]|`` and ``|c2[s, k]|`` over the moves of
+def _reverse(succ, c1, c2, with_cost):  # noqa: ANN001, ANN202
+    """:func:`reverse_moves`; with ``with_cost`` also the largest ``|c1|`` and ``|c2|`` over the moves."""
+    n, m = succ.shape
+    count = np.zeros(n + 1, dtype=np.int64)
+    src = np.empty(n * m, dtype=np.int32)
+    move = np.empty(n * m, dtype=np.int8)
+    big1 = 0.0
+    big2 = 0.0
+    wide = False
+    for s in range(n):
+        for k in range(m):
+            t = succ[s, k]
+            if t >= 0:
+                if with_cost:
+                    big1 = max(big1, abs(c1[s, k]))
+                    big2 = max(big2, abs(c2[s, k]))
+                i = count[t]
+                if i < m:
+                    src[t * m + i] = s
+                    move[t * m + i] = k
+                    count[t] = i + 1
+                else:
+                    wide = True
+    if wide:
+        ptr, src, move = _csr(succ)
+        return ptr, src, move, 0, big1, big2
+    return count, src, move, m, big1, big2
+
+
+@njit(cache=True)
+def reverse_moves(succ):  # noqa: ANN001, ANN201
+    """``(ptr, src, move, stride)``, the moves into each state for :func:`backward_dijkstra`: with
+    ``stride > 0`` the moves into ``t`` are ``succ[src[j], move[j]] == t`` for
+    ``t * stride <= j < t * stride + ptr[t]`` (in the order of ``succ``'s rows); with ``stride ==
+    0`` the CSR of :func:`reverse_table` (when a state has more moves into it than ``succ`` has
+    columns)."""
+    none = np.zeros((1, 1))
+    ptr, src, move, stride, _, _ = _reverse(succ, none, none, False)
+    return ptr, src, move, stride
+
+
+@njit(cache=True)
+def reverse_moves_max(succ, c1, c2):  # noqa: ANN001, ANN201
+    """:func:`reverse_moves` plus the largest ``|c1[s, k]|`` and ``|c2[s, k]|`` over the moves of
     ``succ`` (0 without moves), from the same pass: what :func:`planner.mosearch.tolerances` needs,
     and the pass brings both cost tables into the cache for the Dijkstras that follow."""
     return _reverse(succ, c1, c2, True)
 
 
 @njit(cache=True)
-def backward_dijkstra(ptr, src, move, cost, goal):  # noqa: ANN001, ANN201
-    """Cost-to-``goal`` of every state over the reversed graph (``inf`` where it cannot reach it).
+def backward_dijkstra(ptr, src, move, cost, goal, stride=0):  # noqa: ANN001, ANN201
+    """Cost-to-``goal`` of every state over the reversed graph (``inf`` where it cannot reach it);
+    ``(ptr, src, move, stride)`` from :func:`reverse_moves` (or :func:`reverse_table`, stride 0).
 
     Indexed 4-ary heap (shallower than a binary one; a node's children are adjacent):
     ``heap``/``key`` hold each queued state and its distance side by side (no indirection in the
@@ -121,7 +159,13 @@ def backward_dijkstra(ptr, src, move, cost, goal):  # noqa: ANN001, ANN201
             heap[i] = x
             key[i] = kx
             pos[x] = i
-        for j in range(ptr[u], ptr[u + 1]):
+        if stride > 0:
+            lo = u * stride
+            hi = lo + ptr[u]
+        else:
+            lo = ptr[u]
+            hi = ptr[u + 1]
+        for j in range(lo, hi):
             v = src[j]
             # no test for settled states: costs are non-negative, so nd >= du >= dist[v] for them
             nd = du + cost[v, move[j]]

@@ -11,7 +11,7 @@ import numpy as np
 from numba import njit
 
 from planner import mosearch
-from planner.backward_kernel import backward_dijkstra, reverse_table_max
+from planner.backward_kernel import backward_dijkstra, reverse_moves_max
 from planner.boa_kernel import boa_kernel
 from planner.errors import FrontTooLarge
 from planner.label_heap import BOA_ROW, STATUS_OK
@@ -69,12 +69,12 @@ def _boa_front(succ, c1, c2, start, goal, span, eps, max_labels):  # noqa: ANN00
     """:func:`planner.mosearch.tolerances`, :func:`planner.mosearch.backward_heuristics` and
     :func:`planner.boa_kernel.boa_kernel` in one compiled call (same arithmetic, so the same
     numbers); ``span`` is rows + cols. Returns (status, solution costs, expanded, generated, peak)."""
-    ptr, src, move, _, biggest = reverse_table_max(succ, c1, c2)
+    ptr, src, move, stride, _, biggest = reverse_moves_max(succ, c1, c2)
     tol2 = mosearch.REL_TOL * max(1.0, biggest * span)
-    h1 = backward_dijkstra(ptr, src, move, c1, goal)
+    h1 = backward_dijkstra(ptr, src, move, c1, goal, stride)
     if h1[start] == np.inf:
         return STATUS_OK, np.zeros((0, 2)), 0, 0, 0
-    h2 = backward_dijkstra(ptr, src, move, c2, goal)
+    h2 = backward_dijkstra(ptr, src, move, c2, goal, stride)
     status, _, _, _, expanded, generated, peak, solg = boa_kernel(succ, c1, c2, h1, h2, start, goal, tol2, eps,
                                                                   max_labels)
     return status, solg, expanded, generated, peak

@@ -63,7 +63,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from planner.backward_kernel import backward_dijkstra, reverse_table
+from planner.backward_kernel import backward_dijkstra, reverse_moves
 from planner.boa_kernel import boa_kernel
 from planner.errors import FrontTooLarge, InputError
 from planner.label_heap import STATUS_OK, STATUS_TOO_MANY
@@ -126,7 +126,7 @@ def backward_heuristics(succ: np.ndarray, costs: Sequence[np.ndarray], goal: int
     """Exact cost-to-goal of every cell for each objective (``inf`` where the goal is unreachable).
 
     One compiled backward Dijkstra per objective over the reversed graph of ``succ`` (built once,
-    :mod:`planner.backward_kernel`; zero-cost moves are edges).
+    :func:`planner.backward_kernel.reverse_moves`; zero-cost moves are edges).
 
     Returns
     -------
@@ -134,10 +134,10 @@ def backward_heuristics(succ: np.ndarray, costs: Sequence[np.ndarray], goal: int
         ``(len(costs), n)`` float array.
     """
     succ = np.ascontiguousarray(succ, dtype=np.int32)
-    ptr, src, move = reverse_table(succ)
+    ptr, src, move, stride = reverse_moves(succ)
     out = np.empty((len(costs), succ.shape[0]))
     for j, c in enumerate(costs):
-        out[j] = backward_dijkstra(ptr, src, move, np.ascontiguousarray(c, dtype=np.float64), int(goal))
+        out[j] = backward_dijkstra(ptr, src, move, np.ascontiguousarray(c, dtype=np.float64), int(goal), stride)
     return out
 
 

@@ -13,7 +13,7 @@ import pytest
 from helpers import random_scenario
 
 import planner.mosearch as mosearch
-from planner.backward_kernel import reverse_table, reverse_table_max
+from planner.backward_kernel import backward_dijkstra, reverse_moves, reverse_moves_max, reverse_table
 from planner.bare_front import front_on_graph
 from planner.boa_kernel import boa_kernel
 from planner.label_heap import STATUS_OK, STATUS_TOO_MANY
@@ -140,7 +140,7 @@ def test_fused_front_on_graph_matches_the_separate_steps(epsilon: float) -> None
         succ, costs[0], costs[1], heur[0], heur[1], start, goal, tol[1], epsilon, 10**9)
     assert np.array_equal(res["vectors"], solg)
     assert (res["expanded"], res["generated"], res["open_peak"]) == (expanded, generated, peak)
-    biggest = reverse_table_max(succ, costs[0], costs[1])[3:]
+    biggest = reverse_moves_max(succ, costs[0], costs[1])[4:]
     assert biggest == tuple(np.abs(c[succ >= 0]).max() for c in costs)
 
 
@@ -184,3 +184,20 @@ def test_backward_dijkstra_is_bit_identical_to_a_textbook_one(seed: int) -> None
     assert np.array_equal(ours[1], _textbook_dijkstra(succ, zero, goal))
     ptr, src, move = reverse_table(succ)
     assert ptr[-1] == np.count_nonzero(succ >= 0) and np.all(succ[src, move] >= 0)
+    assert reverse_moves(succ)[3] == 8  # a grid: the fixed-width layout
+    for c in (costs[0], zero):
+        assert np.array_equal(backward_dijkstra(ptr, src, move, c, goal), _textbook_dijkstra(succ, c, goal))
+
+
+def test_reverse_moves_falls_back_to_a_csr() -> None:
+    """A state with more moves into it than the table has columns: the CSR layout, same distances."""
+    rng = np.random.default_rng(3)
+    n = 30
+    succ = rng.integers(-1, n, size=(n, 3)).astype(np.int32)
+    succ[:, 0] = 0  # every state moves into state 0
+    cost = rng.random((n, 3))
+    ptr, src, move, stride = reverse_moves(succ)
+    assert stride == 0 and np.array_equal(ptr, reverse_table(succ)[0])
+    assert np.array_equal(backward_dijkstra(ptr, src, move, cost, 0, stride), _textbook_dijkstra(succ, cost, 0))
+    dist = mosearch.backward_heuristics(succ, [cost], 0)[0]
+    assert np.array_equal(dist, _textbook_dijkstra(succ, cost, 0))
