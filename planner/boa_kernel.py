@@ -1,14 +1,14 @@
 """BOA* for two objectives (lexicographic open list, one g2_min per state, lazy pruning); see
 :mod:`planner.mosearch`.
 
-The open list is an array-based binary heap (:data:`ARITY`) of rows ``(f1, f2, id, g1, g2)`` ordered
+The open list is an array-based binary heap of rows ``(f1, f2, id, g1, g2)`` ordered
 lexicographically by ``(f1, f2, id)`` (ties by creation order), with its own small heap functions
-rather than the generic ones of :mod:`planner.label_heap`, plus one *held* label outside it: the
-smallest successor of the last expansion, when it is smaller than the heap's top (with exact
-heuristics the search often runs down a path of equal ``f1``: 18 % of the pops on ``mars``, 12 % on
-the 300x300 benchmark map). It is then expanded next without a push and a pop; otherwise it goes
-into the heap. Labels are unique in ``(f1, f2, id)``,
-so the order of expansions is exactly that of a plain heap.
+rather than the generic 4-ary ones of :mod:`planner.label_heap` (binary, with bottom-up pops, was
+faster here), plus one *held* label outside it: the smallest successor of the last expansion,
+when it is smaller than the heap's top (with exact heuristics the search often runs down a path
+of equal ``f1``: 18 % of the pops on ``mars``, 12 % on the 300x300 benchmark map). It is then
+expanded next without a push and a pop; otherwise it goes into the heap. Labels are unique in
+``(f1, f2, id)``, so the order of expansions is exactly that of a plain heap.
 
 The search loop runs on arrays it never rebinds, so numba emits no reference counting in it (which
 took about a quarter of the time). The arrays grow by doubling *between* runs of that loop
@@ -21,9 +21,6 @@ import numpy as np
 from numba import njit
 
 from planner.label_heap import BOA_ROW, STATUS_OK, STATUS_TOO_MANY, grow_f, grow_f2
-
-#: Arity of the open list: binary (measured: 8 % faster than 4-ary on ``mars``, as fast on 300x300).
-ARITY = 2
 
 #: Return code of :func:`_boa_loop` when an array is full (``boa_kernel`` grows it and resumes).
 _NEED_ROOM = 2
@@ -41,10 +38,10 @@ def _less(a0, a1, a2, b0, b1, b2):  # noqa: ANN001, ANN202
 
 @njit(cache=True)
 def _push(hp, size, r0, r1, r2, r3, r4):  # noqa: ANN001, ANN202, PLR0913
-    """Add row ``(r0, .., r4)`` to the heap of ``size`` rows (sift up from the end); returns the new size."""
+    """Put row ``(r0, .., r4)`` into the heap's free slot ``size`` and sift it up; returns ``size + 1``."""
     i = size
     while i > 0:
-        p = (i - 1) // ARITY
+        p = (i - 1) // 2
         if _less(r0, r1, r2, hp[p, 0], hp[p, 1], hp[p, 2]):
             for z in range(BOA_ROW):
                 hp[i, z] = hp[p, z]
@@ -61,41 +58,23 @@ def _push(hp, size, r0, r1, r2, r3, r4):  # noqa: ANN001, ANN202, PLR0913
 
 @njit(cache=True)
 def _pop(hp, size):  # noqa: ANN001, ANN202
-    """Drop row 0 of the heap of ``size`` rows (sift the last row down from the root); returns the new size."""
+    """Drop row 0 of the heap of ``size`` rows; returns the new size. Bottom-up (Floyd): the hole goes
+    down along the smaller children to a leaf, then the last row rises from there (one comparison
+    per level on the way down instead of two; the last row seldom rises far)."""
     size -= 1
     if size == 0:
         return size
-    x0 = hp[size, 0]
-    x1 = hp[size, 1]
-    x2 = hp[size, 2]
-    x3 = hp[size, 3]
-    x4 = hp[size, 4]
     i = 0
     while True:
-        c = ARITY * i + 1
+        c = 2 * i + 1
         if c >= size:
             break
-        b = c
-        b0 = hp[c, 0]
-        b1 = hp[c, 1]
-        b2 = hp[c, 2]
-        for q in range(c + 1, min(c + ARITY, size)):
-            if _less(hp[q, 0], hp[q, 1], hp[q, 2], b0, b1, b2):
-                b = q
-                b0 = hp[q, 0]
-                b1 = hp[q, 1]
-                b2 = hp[q, 2]
-        if _less(b0, b1, b2, x0, x1, x2):
-            for z in range(BOA_ROW):
-                hp[i, z] = hp[b, z]
-            i = b
-        else:
-            break
-    hp[i, 0] = x0
-    hp[i, 1] = x1
-    hp[i, 2] = x2
-    hp[i, 3] = x3
-    hp[i, 4] = x4
+        if c + 1 < size and _less(hp[c + 1, 0], hp[c + 1, 1], hp[c + 1, 2], hp[c, 0], hp[c, 1], hp[c, 2]):
+            c += 1
+        for z in range(BOA_ROW):
+            hp[i, z] = hp[c, z]
+        i = c
+    _push(hp, i, hp[size, 0], hp[size, 1], hp[size, 2], hp[size, 3], hp[size, 4])
     return size
 
 
