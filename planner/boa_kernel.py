@@ -1,50 +1,118 @@
-"""BOA* for two objectives (lexicographic open list, one g2_min per state, lazy pruning) over the label
-rows of :mod:`planner.label_heap`; see :mod:`planner.mosearch`."""
+"""BOA* for two objectives (lexicographic open list, one g2_min per state, lazy pruning); see
+:mod:`planner.mosearch`.
+
+The open list is an array-based binary heap of rows ``(f1, f2, id, g1, g2)`` ordered
+lexicographically by ``(f1, f2, id)`` (ties by creation order), with its own small heap functions
+rather than the generic 4-ary ones of :mod:`planner.label_heap` (binary, with bottom-up pops, was
+faster here), plus one *held* label outside it: the smallest successor of the last expansion,
+when it is smaller than the heap's top (with exact heuristics the search often runs down a path
+of equal ``f1``: 18 % of the pops on ``mars``, 12 % on the 300x300 benchmark map). It is then
+expanded next without a push and a pop; otherwise it goes into the heap. Labels are unique in
+``(f1, f2, id)``, so the order of expansions is exactly that of a plain heap.
+
+The search loop runs on arrays it never rebinds, so numba emits no reference counting in it (which
+took about a quarter of the time). The arrays grow by doubling *between* runs of that loop
+(:func:`boa_kernel` resumes it after each growth), from the state it leaves in them.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
 
-from planner.label_heap import BOA_ROW, STATUS_OK, STATUS_TOO_MANY, append_int, grow_f, grow_f2, heap_pop, heap_push
+from planner.label_heap import BOA_ROW, STATUS_OK, STATUS_TOO_MANY, grow_f, grow_f2
+
+#: Return code of :func:`_boa_loop` when an array is full (``boa_kernel`` grows it and resumes).
+_NEED_ROOM = 2
+#: Moves per state in the successor tables.
+_MOVES = 8
+# Slots of the loop's saved state (an int64 array): heap size, labels, solutions, expanded, peak.
+_HSIZE, _NLAB, _NSOL, _EXPANDED, _PEAK = 0, 1, 2, 3, 4
 
 
 @njit(cache=True)
-def boa_kernel(succ, c1, c2, h1, h2, start, goal, tol2, eps, max_labels):  # noqa: ANN001, ANN201
-    """BOA*; returns (status, solution labels, label cell, label parent, expanded, generated, open peak).
+def _less(a0, a1, a2, b0, b1, b2):  # noqa: ANN001, ANN202
+    """Lexicographic ``(a0, a1, a2) < (b0, b1, b2)``."""
+    return a0 < b0 or (a0 == b0 and (a1 < b1 or (a1 == b1 and a2 < b2)))
 
-    Labels keep only their cell and parent (``int32`` each, for the paths), in arrays that grow by
-    doubling. The open list is an array-based ``ARITY``-ary heap of rows ``(f1, f2, id, g1, g2)``
-    (the cell is ``st[id]``) that grows by doubling with the number of *open* labels, not of all
-    labels; the row past the end is scratch. ``open peak`` is the largest number of open rows.
-    """
-    cap = min(1024, max_labels)
-    st = np.empty(cap, dtype=np.int32)
-    par = np.empty(cap, dtype=np.int32)
-    hp = np.empty((min(1024, max_labels) + 1, BOA_ROW))
-    n = succ.shape[0]
-    g2min = np.full(n, np.inf)
-    sols = np.empty(64, dtype=np.int32)
-    nsol = 0
-    st[0] = start
-    par[0] = -1
-    hp[0, 0] = h1[start]
-    hp[0, 1] = h2[start]
-    hp[0, 2] = 0.0
-    hp[0, 3] = 0.0
-    hp[0, 4] = 0.0
-    hsize = 1
-    peak = 1
-    nlab = 1
-    expanded = 0
-    one_eps = 1.0 + eps
-    while hsize > 0:
-        f2 = hp[0, 1]
-        lab = int(hp[0, 2])
-        g1 = hp[0, 3]
-        g2 = hp[0, 4]
+
+@njit(cache=True)
+def _push(hp, size, r0, r1, r2, r3, r4):  # noqa: ANN001, ANN202, PLR0913
+    """Put row ``(r0, .., r4)`` into the heap's free slot ``size`` and sift it up; returns ``size + 1``."""
+    i = size
+    while i > 0:
+        p = (i - 1) // 2
+        if _less(r0, r1, r2, hp[p, 0], hp[p, 1], hp[p, 2]):
+            for z in range(BOA_ROW):
+                hp[i, z] = hp[p, z]
+            i = p
+        else:
+            break
+    hp[i, 0] = r0
+    hp[i, 1] = r1
+    hp[i, 2] = r2
+    hp[i, 3] = r3
+    hp[i, 4] = r4
+    return size + 1
+
+
+@njit(cache=True)
+def _pop(hp, size):  # noqa: ANN001, ANN202
+    """Drop row 0 of the heap of ``size`` rows; returns the new size. Bottom-up (Floyd): the hole goes
+    down along the smaller children to a leaf, then the last row rises from there (one comparison
+    per level on the way down instead of two; the last row seldom rises far)."""
+    size -= 1
+    if size == 0:
+        return size
+    i = 0
+    while True:
+        c = 2 * i + 1
+        if c >= size:
+            break
+        if c + 1 < size and _less(hp[c + 1, 0], hp[c + 1, 1], hp[c + 1, 2], hp[c, 0], hp[c, 1], hp[c, 2]):
+            c += 1
+        for z in range(BOA_ROW):
+            hp[i, z] = hp[c, z]
+        i = c
+    _push(hp, i, hp[size, 0], hp[size, 1], hp[size, 2], hp[size, 3], hp[size, 4])
+    return size
+
+
+@njit(cache=True)
+def _boa_loop(succ, c1, c2, h1, h2, goal, tol2, one_eps, max_labels,  # noqa: ANN001, ANN202, PLR0913
+              st, par, hp, sols, solg, g2min, state):
+    """Run BOA* from the saved ``state`` until the open list empties (``STATUS_OK``), the label bound
+    is passed (``STATUS_TOO_MANY``) or an array is full (``_NEED_ROOM``: before a pop, so the caller
+    can grow the arrays and call again). No array is rebound in here."""
+    hsize = state[_HSIZE]
+    nlab = state[_NLAB]
+    nsol = state[_NSOL]
+    expanded = state[_EXPANDED]
+    peak = state[_PEAK]
+    cap = st.shape[0]
+    hcap = hp.shape[0]
+    status = STATUS_OK
+    held = False  # the smallest open label, when it was generated by the last expansion: not in the heap
+    y0 = y1 = y2 = y3 = y4 = 0.0
+    while hsize > 0 or held:
+        if (nlab + _MOVES > cap and cap < max_labels) or hsize + _MOVES + 1 >= hcap or nsol == sols.shape[0]:
+            if held:
+                hsize = _push(hp, hsize, y0, y1, y2, y3, y4)
+            status = _NEED_ROOM
+            break
+        if held:
+            held = False
+            f2 = y1
+            lab = int(y2)
+            g1 = y3
+            g2 = y4
+        else:
+            f2 = hp[0, 1]
+            lab = int(hp[0, 2])
+            g1 = hp[0, 3]
+            g2 = hp[0, 4]
+            hsize = _pop(hp, hsize)
         s = st[lab]
-        hsize = heap_pop(hp, hsize, 3, BOA_ROW)
         # (1 + eps) f2 may overflow to inf for a huge eps: before the first solution g2min[goal]
         # is inf too, and inf >= inf must not prune (every label would go)
         if g2 + tol2 >= g2min[s] or (nsol > 0 and one_eps * f2 + tol2 >= g2min[goal]):
@@ -52,9 +120,12 @@ def boa_kernel(succ, c1, c2, h1, h2, start, goal, tol2, eps, max_labels):  # noq
         g2min[s] = g2
         expanded += 1
         if s == goal:
-            sols, nsol = append_int(sols, nsol, lab)
+            sols[nsol] = lab
+            solg[nsol, 0] = g1
+            solg[nsol, 1] = g2
+            nsol += 1
             continue
-        for k in range(8):
+        for k in range(_MOVES):
             t = succ[s, k]
             if t < 0:
                 continue
@@ -68,23 +139,79 @@ def boa_kernel(succ, c1, c2, h1, h2, start, goal, tol2, eps, max_labels):  # noq
             if nsol > 0 and one_eps * nf2 + tol2 >= g2min[goal]:
                 continue
             ng1 = g1 + c1[s, k]
-            if nlab == cap:
-                if cap >= max_labels:
-                    return STATUS_TOO_MANY, sols[:nsol], st[:nlab], par[:nlab], expanded, nlab, peak
-                cap = min(2 * cap, max_labels)
-                st = grow_f(st, cap)
-                par = grow_f(par, cap)
-            if hsize + 1 == hp.shape[0]:
-                hp = grow_f2(hp, 2 * hsize + 1)
+            if nlab == cap:  # only when cap == max_labels (the loop makes room otherwise)
+                status = STATUS_TOO_MANY
+                break
             st[nlab] = t
             par[nlab] = lab
-            tmp = hp.shape[0] - 1
-            hp[tmp, 0] = ng1 + ht1
-            hp[tmp, 1] = nf2
-            hp[tmp, 2] = nlab
-            hp[tmp, 3] = ng1
-            hp[tmp, 4] = ng2
-            hsize = heap_push(hp, hsize, 3, BOA_ROW)
-            peak = max(peak, hsize)
+            nf1 = ng1 + ht1
+            fid = float(nlab)
             nlab += 1
-    return STATUS_OK, sols[:nsol], st[:nlab], par[:nlab], expanded, nlab, peak
+            if not held:
+                held = True
+                y0, y1, y2, y3, y4 = nf1, nf2, fid, ng1, ng2
+            elif nf1 < y0 or (nf1 == y0 and nf2 < y1):  # (a newer id loses ties)
+                hsize = _push(hp, hsize, y0, y1, y2, y3, y4)
+                y0, y1, y2, y3, y4 = nf1, nf2, fid, ng1, ng2
+            else:
+                hsize = _push(hp, hsize, nf1, nf2, fid, ng1, ng2)
+            peak = max(peak, hsize + 1)  # open labels: the heap's and the held one
+        if held and (status == STATUS_TOO_MANY or (hsize > 0 and not _less(y0, y1, y2, hp[0, 0], hp[0, 1], hp[0, 2]))):
+            held = False
+            hsize = _push(hp, hsize, y0, y1, y2, y3, y4)
+        if status == STATUS_TOO_MANY:
+            break
+    state[_HSIZE] = hsize
+    state[_NLAB] = nlab
+    state[_NSOL] = nsol
+    state[_EXPANDED] = expanded
+    state[_PEAK] = peak
+    return status
+
+
+@njit(cache=True)
+def boa_kernel(succ, c1, c2, h1, h2, start, goal, tol2, eps, max_labels):  # noqa: ANN001, ANN201
+    """BOA*; returns (status, solution labels, label cell, label parent, expanded, generated, open
+    peak, solution costs).
+
+    Labels keep only their cell and parent (``int32`` each, for the paths), in arrays that grow by
+    doubling. The open list (rows ``(f1, f2, id, g1, g2)``, the cell is ``st[id]``) grows by doubling
+    with the number of *open* labels, not of all labels. ``open peak`` is the largest number of
+    open rows; ``solution costs`` is ``(g1, g2)`` of each solution label, summed along its path in
+    path order (so equal to the path's costs summed from the start).
+    """
+    cap = min(1024, max_labels)
+    st = np.empty(cap, dtype=np.int32)
+    par = np.empty(cap, dtype=np.int32)
+    hp = np.empty((1024, BOA_ROW))
+    sols = np.empty(64, dtype=np.int32)
+    solg = np.empty((64, 2))
+    g2min = np.full(succ.shape[0], np.inf)
+    st[0] = start
+    par[0] = -1
+    hp[0, 0] = h1[start]
+    hp[0, 1] = h2[start]
+    hp[0, 2] = 0.0
+    hp[0, 3] = 0.0
+    hp[0, 4] = 0.0
+    state = np.ones(5, dtype=np.int64)  # one open row, one label, no solution yet
+    state[_NSOL] = 0
+    state[_EXPANDED] = 0
+    one_eps = 1.0 + eps
+    while True:
+        status = _boa_loop(succ, c1, c2, h1, h2, goal, tol2, one_eps, max_labels, st, par, hp, sols, solg,
+                           g2min, state)
+        if status != _NEED_ROOM:
+            break
+        if state[_NLAB] + _MOVES > cap and cap < max_labels:
+            cap = min(2 * cap, max_labels)
+            st = grow_f(st, cap)
+            par = grow_f(par, cap)
+        if state[_HSIZE] + _MOVES + 1 >= hp.shape[0]:
+            hp = grow_f2(hp, 2 * hp.shape[0])
+        if state[_NSOL] == sols.shape[0]:
+            sols = grow_f(sols, 2 * sols.shape[0])
+            solg = grow_f2(solg, 2 * solg.shape[0])
+    nsol = state[_NSOL]
+    nlab = state[_NLAB]
+    return status, sols[:nsol], st[:nlab], par[:nlab], state[_EXPANDED], nlab, state[_PEAK], solg[:nsol]

@@ -24,8 +24,10 @@ chosen by name (:data:`planner.objectives.OBJECTIVE_NAMES`).
   ``s``). The goal's truncated front prunes with ``f``. With three objectives the truncated fronts
   are 2-D staircases (sorted arrays in one pool: a dominance check is a binary search); with four
   or more they are linked lists.
-* **Open lists**: one array-based 4-ary heap of float rows for both searches, ordered
-  lexicographically (BOA*: ``(f1, f2, id)``; LTMOA*: ``(f, id)``); labels grow by doubling.
+* **Open lists**: array-based heaps of float rows ordered lexicographically, so ties go by
+  creation order: BOA* a binary heap over ``(f1, f2, id)`` that keeps the next label out of the
+  heap when an expansion generated it (:mod:`planner.boa_kernel`); LTMOA* the 4-ary heap of
+  :mod:`planner.label_heap` over ``(f, id)``. Labels grow by doubling.
 * **Tolerance**: costs are float sums, so "no better" means "not smaller by more than ``tol[k]``"
   with ``tol = 1e-9 x max(1, largest move cost x (rows + cols))`` per objective
   (:func:`tolerances`); paths whose cost vectors agree within it count as one. The returned front
@@ -61,7 +63,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from planner.backward_kernel import backward_dijkstra, reverse_table
+from planner.backward_kernel import backward_dijkstra, reverse_moves
 from planner.boa_kernel import boa_kernel
 from planner.errors import FrontTooLarge, InputError
 from planner.label_heap import STATUS_OK, STATUS_TOO_MANY
@@ -124,7 +126,7 @@ def backward_heuristics(succ: np.ndarray, costs: Sequence[np.ndarray], goal: int
     """Exact cost-to-goal of every cell for each objective (``inf`` where the goal is unreachable).
 
     One compiled backward Dijkstra per objective over the reversed graph of ``succ`` (built once,
-    :mod:`planner.backward_kernel`; zero-cost moves are edges).
+    :func:`planner.backward_kernel.reverse_moves`; zero-cost moves are edges).
 
     Returns
     -------
@@ -132,10 +134,10 @@ def backward_heuristics(succ: np.ndarray, costs: Sequence[np.ndarray], goal: int
         ``(len(costs), n)`` float array.
     """
     succ = np.ascontiguousarray(succ, dtype=np.int32)
-    ptr, src, move = reverse_table(succ)
+    ptr, src, move, stride = reverse_moves(succ)
     out = np.empty((len(costs), succ.shape[0]))
     for j, c in enumerate(costs):
-        out[j] = backward_dijkstra(ptr, src, move, np.ascontiguousarray(c, dtype=np.float64), int(goal))
+        out[j] = backward_dijkstra(ptr, src, move, np.ascontiguousarray(c, dtype=np.float64), int(goal), stride)
     return out
 
 
@@ -246,7 +248,7 @@ def _warm() -> None:
     succ = np.ascontiguousarray(neighbour_table(np.ones((2, 2), dtype=bool)), dtype=np.int32).copy()
     c = np.ones((4, 8))
     h = backward_heuristics(succ, [c], 3)[0] + tolerances([c], succ, (2, 2))[0]
-    status, sols, st, par, _, _, _ = boa_kernel(succ, c, c, h, h, 0, 3, 1e-9, 0.0, 100)
+    status, sols, st, par, *_ = boa_kernel(succ, c, c, h, h, 0, 3, 1e-9, 0.0, 100)
     _unwind(sols, st, par)
     ltmoa_kernel(succ, np.ones((3, 4, 8)), np.zeros((3, 4)), 0, 3, np.full(3, 1e-9), 0.0, 100)
     _WARM = True
@@ -292,7 +294,7 @@ def run_kernel(succ: np.ndarray, costs: Sequence[np.ndarray], heur: np.ndarray, 
     if not np.isfinite(heur[0, start]):
         return STATUS_OK, np.zeros(0, np.int32), None, None, 0, 0, 0
     if boa:
-        return boa_kernel(succ, costs[0], costs[1], heur[0], heur[1], start, goal, tol[1], eps, int(max_labels))
+        return boa_kernel(succ, costs[0], costs[1], heur[0], heur[1], start, goal, tol[1], eps, int(max_labels))[:7]
     out = ltmoa_kernel(succ, np.stack(costs), np.ascontiguousarray(heur), start, goal, tol, eps, int(max_labels))
     return (*out, -1)
 
