@@ -18,6 +18,7 @@ from __future__ import annotations
 import logging
 import math
 import os
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -38,16 +39,29 @@ MAX_ABS_ELEVATION_M = 1e5
 BYTES_PER_CELL = 600
 
 
+#: How long a reading of the available memory is reused (seconds): reading ``/proc/meminfo`` costs
+#: about 50 us, a few percent of a small Pareto search; memory does not change that fast.
+MEMORY_READING_S = 1.0
+_memory_reading: list[float] = [-1e18, 0.0]  # [monotonic time, bytes]
+
+
 def available_memory_bytes() -> int:
-    """Memory available to this process (``MemAvailable`` on Linux, else physical memory)."""
+    """Memory available to this process (``MemAvailable`` on Linux, else physical memory), read at
+    most once per :data:`MEMORY_READING_S`."""
+    now = time.monotonic()
+    if now - _memory_reading[0] < MEMORY_READING_S:
+        return int(_memory_reading[1])
+    have = int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
     try:
         with open("/proc/meminfo") as fh:
             for line in fh:
                 if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
+                    have = int(line.split()[1]) * 1024
+                    break
     except OSError:
         pass
-    return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    _memory_reading[0], _memory_reading[1] = now, float(have)
+    return have
 
 
 def check_grid_size(rows: int, cols: int) -> None:
