@@ -7,7 +7,10 @@ front; the script checks that the numbers of front paths agree. Times: the C pro
 tables while reading) against ``pareto``'s heuristics and search on the same rounded costs
 (:func:`planner.bare_front.front_on_graph`: tolerances, the reversed graph, both Dijkstras, BOA* and
 the cost vectors; JIT compilation excluded; every run starts without the per-problem cache), best
-of ``--repeat`` each, the two programs alternating. Also printed: the plain ``search``
+of ``--repeat`` each, the two programs alternating. Each round runs ``pareto`` twice: the C program
+starts its clock with the graph it has just read in the cache, so the ratio uses ``pareto``'s second
+run (the graph in cache too); the first, right after the C program ran (``cold s``), is printed
+beside it. Also printed: the plain ``search``
 time on the map's own float costs, and peak memory (the child's max RSS for C; the kernel's
 arrays for ``pareto``).
 
@@ -110,7 +113,9 @@ def measure(name: str, scenario: Scenario, boa: Path | None, repeat: int, tmp: P
         write_dimacs(graph, succ, costs)
     row: dict[str, Any] = {}
     for _ in range(repeat):
-        ours = run_ours(succ, costs, start, goal, shape)
+        cold = run_ours(succ, costs, start, goal, shape)["pareto_s"]  # right after the C program ran
+        ours = run_ours(succ, costs, start, goal, shape)  # the graph in cache, as C's just-read graph is
+        row["pareto_cold_s"] = min(cold, row.get("pareto_cold_s", np.inf))
         ours["pareto_s"] = min(ours["pareto_s"], row.get("pareto_s", np.inf))
         row.update(ours)
         if boa is not None:
@@ -144,13 +149,14 @@ def run(boa: Path | None, repeat: int, big: bool, seed: int) -> dict[str, Any]:
 
 def report(result: dict[str, Any]) -> str:
     """Plain-text table of :func:`run`'s result (ratio = pareto time / C time: below 1 is faster)."""
-    lines = [f"{'map':9} {'paths':>6} {'labels':>12} {'pareto s':>10} {'C s':>10} {'ratio':>6} "
+    lines = [f"{'map':9} {'paths':>6} {'labels':>12} {'pareto s':>10} {'cold s':>10} {'C s':>10} {'ratio':>6} "
              f"{'pareto MB':>10} {'C MB':>8} {'float s':>9}"]
     for name, r in result.items():
         c_s = f"{r['c_s']:10.5f}" if r.get("c_s") else f"{'-':>10}"
         ratio = f"{r['ratio']:6.2f}" if r.get("ratio") else f"{'-':>6}"
         c_mb = f"{r['c_max_rss_bytes'] / 1e6:8.0f}" if "c_max_rss_bytes" in r else f"{'-':>8}"
-        lines.append(f"{name:9} {r['pareto_paths']:6d} {r['labels_generated']:12,d} {r['pareto_s']:10.5f} {c_s} "
+        lines.append(f"{name:9} {r['pareto_paths']:6d} {r['labels_generated']:12,d} {r['pareto_s']:10.5f} "
+                     f"{r['pareto_cold_s']:10.5f} {c_s} "
                      f"{ratio} {r['kernel_bytes'] / 1e6:10.1f} {c_mb} {r['search_float_s']:9.5f}")
     return "\n".join(lines)
 
