@@ -11,10 +11,10 @@ from planner.po_flat_pool import _SAFE_FAST, NCRIT, _pool_add, _pool_remove
 
 @njit(cache=True, fastmath=_SAFE_FAST, inline="always")
 def _probe(x: np.ndarray, count: int, a0: float, a1: float, a2: float, a3: float,
-           down: bool) -> tuple[int, int]:
-    """One vector pass comparing the vector ``a`` with every member: ``(w, d)`` with ``w`` the
-    position of a member that dominates ``a`` (the last one; -1 if none) and ``d`` the number of
-    members ``a`` dominates (counted only with ``down``).
+           down: bool) -> tuple[int, int, int]:
+    """One vector pass comparing the vector ``a`` with every member: ``(w, d, top)`` with ``w`` the
+    position of a member that dominates ``a`` (the last one; -1 if none), ``d`` the number of
+    members ``a`` dominates and ``top`` the position of the last of them (both only with ``down``).
 
     Dominance (weakly better everywhere, strictly somewhere) from the signs of the differences
     ``x - a``: ``fl(x - a)`` has the sign of ``x - a`` for finite doubles, so a member dominates
@@ -23,6 +23,7 @@ def _probe(x: np.ndarray, count: int, a0: float, a1: float, a2: float, a3: float
     """
     best = np.int64(0)
     d = np.int64(0)
+    top = np.int64(0)
     for i in range(count):
         d0 = x[0, i] - a0
         d1 = x[1, i] - a1
@@ -32,8 +33,10 @@ def _probe(x: np.ndarray, count: int, a0: float, a1: float, a2: float, a3: float
         lo = min(min(d0, d1), min(d2, d3))
         best = max(best, (i + 1) * (np.int64(hi <= 0.0) & np.int64(lo < 0.0)))
         if down:
-            d += np.int64(lo >= 0.0) & np.int64(hi > 0.0)
-    return best - 1, d
+            under = np.int64(lo >= 0.0) & np.int64(hi > 0.0)
+            d += under
+            top = max(top, (i + 1) * under)
+    return best - 1, d, top - 1
 
 
 @njit(cache=True, inline="always")
@@ -69,7 +72,7 @@ def _front_enter(v: int, cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pi
     """Open cell ``v`` (criteria in ``cn[v]``) joins the front or the list of a front cell that
     dominates it; returns the new front size."""
     a0, a1, a2, a3 = cn[v, 0], cn[v, 1], cn[v, 2], cn[v, 3]
-    w, d = _probe(x, count, a0, a1, a2, a3, True)
+    w, d, top = _probe(x, count, a0, a1, a2, a3, True)
     if w >= 0:
         _link_after(nxt, prv, n + pid[w], v)
         pos[v] = -1
@@ -77,9 +80,10 @@ def _front_enter(v: int, cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pi
     head = n + v
     nxt[head] = head
     prv[head] = head
-    i = count - 1 if d > 0 else -1
-    while i >= 0:  # descending: the member moved into a hole is one already looked at
+    i = top  # descending from the last dominated member: one moved into a hole comes from above,
+    while d > 0:  # where none is dominated; stop at the d-th
         if _dominated_member(x, i, a0, a1, a2, a3):
+            d -= 1
             f = pid[i]
             count = _pool_remove(f, x, pid, pord, pos, count, lohi, dirty)
             fh = n + f

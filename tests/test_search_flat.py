@@ -127,11 +127,11 @@ def test_probe_is_dominance() -> None:
     rng = np.random.default_rng(3)
     x = np.round(rng.random((NCRIT, 200)) * 3) / 3
     for a in np.round(rng.random((60, NCRIT)) * 3) / 3:
-        w, d = _probe(x, 200, *a, True)
+        w, d, top = _probe(x, 200, *a, True)
         dom = [bool((x[:, i] <= a).all() and (x[:, i] < a).any()) for i in range(200)]
         sub = [bool((a <= x[:, i]).all() and (a < x[:, i]).any()) for i in range(200)]
         assert w == (max(i for i in range(200) if dom[i]) if any(dom) else -1)
-        assert d == sum(sub)
+        assert d == sum(sub) and top == (max(i for i in range(200) if sub[i]) if any(sub) else -1)
 
 
 @pytest.mark.parametrize("seed", range(8))
