@@ -113,7 +113,13 @@ def sigterm_as_interrupt() -> Iterator[None]:
 
 @contextmanager
 def progress_bar(description: str, enabled: bool = True) -> Iterator[Callable[[int, int, str | None], None]]:
-    """A rich progress bar on stderr (items done, rate, time left): a ``run_sweep`` progress callback."""
+    """A rich progress bar on stderr (items done, rate, time left): a ``run_sweep`` progress callback.
+
+    Disabled (``enabled=False``, e.g. stderr is not a terminal), the callback does nothing and rich
+    is not imported."""
+    if not enabled:
+        yield lambda done, total, item_id: None
+        return
     from rich.console import Console
     from rich.progress import (
         BarColumn,
@@ -138,7 +144,7 @@ def progress_bar(description: str, enabled: bool = True) -> Iterator[Callable[[i
     console = Console(file=sys.stderr)
     bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), RateColumn(),
                    TimeElapsedColumn(), TextColumn("left"), TimeRemainingColumn(), console=console,
-                   disable=not enabled, transient=False)
+                   transient=False)
     task = bar.add_task(description, total=None)
     state = {"start": None}
 

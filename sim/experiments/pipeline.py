@@ -17,7 +17,7 @@ import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -25,16 +25,21 @@ from planner.costmap import Costmap
 from planner.objectives import PathMetrics, path_metrics
 from planner.pareto import Judgement, judge_results
 from planner.plan import PlanResult, SearchProblem, check_algorithms, plan_all, prepare
-from planner.replan import plan_with_obstacles
 from planner.scenarios import Scenario
 from sim.experiments.compare import Comparison
 from sim.experiments.workers import EpisodePool, guarded_plan_all
-from sim.physics.episode import EpisodeConfig
-from sim.physics.navigator import NavigationConfig
 from sim.physics.trace import EpisodeTrace
-from sim.world.rocks import hazard_cells, hazard_rocks_per_100m2
-from sim.world.sensing import RangeSensor
-from sim.world.truth import GroundTruth, WorldParams, build_ground_truth, truth_elevation_cells
+
+if TYPE_CHECKING:  # MuJoCo, scipy and the ground-truth world are imported when a run needs them
+    from sim.physics.episode import EpisodeConfig
+    from sim.world.sensing import RangeSensor
+    from sim.world.truth import GroundTruth, WorldParams
+
+
+def _default_sensor() -> RangeSensor:
+    from sim.world.sensing import RangeSensor
+
+    return RangeSensor()
 
 
 @dataclass(frozen=True)
@@ -89,7 +94,7 @@ class RunConfig:
     world: WorldParams | None = None
     world_seed: int = 0
     replan: bool = True
-    sensor: RangeSensor = field(default_factory=RangeSensor)
+    sensor: RangeSensor = field(default_factory=_default_sensor)
     guard_searches: bool = False
     search_time_limit_s: float | None = None
 
@@ -168,6 +173,8 @@ def run_pipeline(scenario: Scenario, config: RunConfig, observer: RunObserver | 
     algorithms = check_algorithms(list(config.algorithms))
     truth = None
     if config.world is not None and config.world.model == "rough":
+        from sim.world.truth import build_ground_truth
+
         truth = build_ground_truth(scenario, config.world, config.world_seed)
         observer.world_built(truth)
     problem = prepare(scenario, config.corner_cutting)
@@ -186,6 +193,8 @@ def run_pipeline(scenario: Scenario, config: RunConfig, observer: RunObserver | 
 
 def world_summary(truth: GroundTruth) -> dict[str, Any]:
     """The ``world`` object of ``rover.run/1`` for a ground-truth world."""
+    from sim.world.rocks import hazard_rocks_per_100m2
+
     p = truth.params
     rk = truth.rocks
     return {"model": p.model, "seed": truth.seed, "dem_error_rms_m": p.dem_error_rms_m,
@@ -201,6 +210,9 @@ def omniscient_plan(scenario: Scenario, truth: GroundTruth, true_map: Costmap, a
     """The algorithm's plan on the full ground truth (every hazard cell blocked, the true slopes and
     elevation of ``true_map``, :func:`true_costmap`): what it would have planned knowing everything,
     so the cost of not knowing is a number."""
+    from planner.replan import plan_with_obstacles
+    from sim.world.rocks import hazard_cells
+
     mask = ~true_map.passable | hazard_cells(truth)
     options = {k: v for k, v in config.options.get(algorithm, {}).items() if k != "cost"}
     res = plan_with_obstacles(scenario, algorithm, mask, true_map.elevation_m,
@@ -212,12 +224,17 @@ def omniscient_plan(scenario: Scenario, truth: GroundTruth, true_map: Costmap, a
 
 def true_costmap(scenario: Scenario, truth: GroundTruth) -> Costmap:
     """The map's cells with the ground truth's elevation at their centres (for ``true_cost``)."""
+    from sim.world.truth import truth_elevation_cells
+
     cm = scenario.costmap
     return Costmap(cm.cell_size_m, cm.obstacle, truth_elevation_cells(truth), cm.max_slope_deg)
 
 
 def _simulate(scenario: Scenario, results: list[PlanResult], config: RunConfig,
               observer: RunObserver, truth: GroundTruth | None) -> list[Comparison]:
+    from sim.physics.episode import EpisodeConfig
+    from sim.physics.navigator import NavigationConfig
+
     todo = [(r.algorithm, k, p) for r in results
             for k, p in enumerate(r.paths if config.max_paths is None else r.paths[: config.max_paths])]
     episode = config.episode or EpisodeConfig()

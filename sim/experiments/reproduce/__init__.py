@@ -13,9 +13,10 @@ each with ``runs`` obstacle-layout seeds (``0 .. runs-1``) and the algorithms ``
 ``astar-norm`` (the paper's "A*"), ``astar-po`` ("A*-PO") and ``pareto`` (when installed).
 
 The pipeline writes ``rows.csv`` / ``rows.json`` (one row per environment x algorithm, see
-:class:`sim.experiments.sweep.Row`), reads the CSV back to build the table (:func:`build_table`: means with
-sample standard deviations per environment group and algorithm, the paper's rows beside them),
-and writes ``table.md``, ``table.csv``, ``claims.md``, ``reproduce.json`` and PNG figures.
+:class:`sim.experiments.sweep.Row`), builds the table from the same rows (:func:`build_table`: means
+with sample standard deviations per environment group and algorithm, the paper's rows beside them;
+the CSV's floats round-trip, so :func:`read_rows_csv` of the file gives the same table), and writes
+``table.md``, ``table.csv``, ``claims.md``, ``reproduce.json`` and PNG figures.
 """
 
 
@@ -44,6 +45,7 @@ from sim.experiments.reproduce.table import (
     build_table,
     environment_groups,
     read_rows_csv,
+    rows_json,
     table_markdown,
     write_rows,
     write_rows_csv,
@@ -72,6 +74,7 @@ __all__ = [
     "parse_environments",
     "read_rows_csv",
     "reproduce_spec",
+    "rows_json",
     "table_markdown",
     "write_report",
     "write_rows",

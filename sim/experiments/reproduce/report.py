@@ -16,7 +16,6 @@ from sim.experiments.reproduce.spec import LABELS, SCHEMA
 from sim.experiments.reproduce.table import (
     TableRow,
     build_table,
-    read_rows_csv,
     table_markdown,
     write_rows,
     write_table_csv,
@@ -235,13 +234,15 @@ def figures(records: Sequence[dict[str, Any]], out: Path) -> list[Path]:
 
 def write_report(outcome: SweepOutcome, spec: SweepSpec, out: Path, command: str | None = None,
                  make_figures: bool = True) -> dict[str, Any]:
-    """Write every output of ``rover reproduce`` into ``out``; the table's computed rows are read
-    back from ``rows.csv``. Returns the ``reproduce.json`` document."""
+    """Write every output of ``rover reproduce`` into ``out``. Returns the ``reproduce.json`` document.
+
+    The table is built from the outcome's rows, which are exactly those of ``rows.csv`` (its floats
+    round-trip: :func:`read_rows_csv` of the file gives them back), so it is the table of the CSV."""
     from sim.recording.runfiles import write_json_atomic
 
     out = Path(out)
     files = write_rows(outcome, out)
-    rows = read_rows_csv(files["csv"])
+    rows = list(outcome.rows)
     table = build_table(rows)
     found = claims(rows)
     md = table_markdown(table)

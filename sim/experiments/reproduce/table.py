@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import json
 import math
 import types
 import typing
@@ -62,16 +64,40 @@ def read_rows_csv(path: Path) -> list[Row]:
         raise InputError(f"rows file {path} cannot be read: {exc}") from None
 
 
+def rows_json(outcome: SweepOutcome) -> str:
+    """The text of ``rows.json``: ``json.dumps({"schema", "rows", "items"}, indent=2)`` and a newline,
+    where ``items`` holds every record's :func:`sim.experiments.sweep.item_entry`.
+
+    The item entries (nearly all of the text: every path's cells) are taken as the workers encoded
+    them (:attr:`SweepOutcome.item_json`); only reused records are encoded here.
+    """
+    from sim.experiments.sweep import item_entry_json
+
+    head = json.dumps({"schema": "rover.rows/1", "rows": [asdict(r) for r in outcome.rows], "items": []},
+                      indent=2, allow_nan=False)
+    if not outcome.records:
+        return head + "\n"
+    items = [outcome.item_json.get(r["id"]) or item_entry_json(r) for r in outcome.records]
+    assert head.endswith('"items": []\n}')
+    return head[: -len("[]\n}")] + "[\n    " + ",\n    ".join(items) + "\n  ]\n}\n"
+
+
 def write_rows(outcome: SweepOutcome, out: Path) -> dict[str, Path]:
-    """Write ``rows.csv`` and ``rows.json`` (rows plus every planned path) into ``out``."""
-    from sim.recording.runfiles import write_json_atomic
+    """Write ``rows.csv`` and ``rows.json`` (rows plus every planned path, :func:`rows_json`) into
+    ``out``; each file is replaced at once (a temporary file renamed)."""
+    from sim.recording.runfiles import write_error
 
     out = Path(out)
     csv_path, json_path = out / "rows.csv", out / "rows.json"
     write_rows_csv(outcome.rows, csv_path)
-    write_json_atomic(json_path, {"schema": "rover.rows/1", "rows": [asdict(r) for r in outcome.rows],
-                                  "items": [{"id": r["id"], "paths": r["paths"], "wall_s": r["wall_s"]}
-                                            for r in outcome.records]})
+    tmp = json_path.with_suffix(".json.tmp")
+    try:
+        tmp.write_text(rows_json(outcome))
+        tmp.replace(json_path)
+    except OSError as exc:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise write_error(json_path, exc) from None
     return {"csv": csv_path, "json": json_path}
 
 

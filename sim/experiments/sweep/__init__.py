@@ -43,13 +43,26 @@ from sim.experiments.sweep.spec import (
     SweepConfig,
     SweepSpec,
     expand_scenarios,
+    input_files,
     inputs_digest,
     load_sweep,
     make_spec,
     natural_key,
 )
-from sim.experiments.sweep.store import Row, SweepOutcome, load_results, results_path, run_item
+from sim.experiments.sweep.store import (
+    Finished,
+    Row,
+    SweepOutcome,
+    finish_item,
+    item_entry,
+    item_entry_json,
+    load_results,
+    results_line,
+    results_path,
+    run_item,
+)
 
-__all__ = ["INPUT_FILES", "RAY_MISSING", "Item", "Row", "SweepConfig", "SweepOutcome", "SweepSpec", "expand_scenarios",
-           "inputs_digest", "load_results", "load_sweep", "make_spec", "natural_key", "results_path", "run_item",
+__all__ = ["INPUT_FILES", "RAY_MISSING", "Finished", "Item", "Row", "SweepConfig", "SweepOutcome", "SweepSpec",
+           "expand_scenarios", "finish_item", "input_files", "inputs_digest", "item_entry", "item_entry_json",
+           "load_results", "load_sweep", "make_spec", "natural_key", "results_line", "results_path", "run_item",
            "run_sweep"]

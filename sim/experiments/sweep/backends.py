@@ -12,7 +12,6 @@ second sweep into the same ``--out`` is refused instead of computing every item 
 from __future__ import annotations
 
 import contextlib
-import json
 import multiprocessing
 import os
 import re
@@ -32,7 +31,15 @@ from sim.experiments.sweep.spec import (
     natural_key,
     pareto_available,
 )
-from sim.experiments.sweep.store import Row, SweepOutcome, read_results, results_path, run_item
+from sim.experiments.sweep.store import (
+    Finished,
+    Row,
+    SweepOutcome,
+    finish_item,
+    read_results,
+    results_line,
+    results_path,
+)
 from sim.experiments.workers import ignore_sigint, sigint_blocked, warm_up
 
 # ------------------------------------------------------------------------------------- backends
@@ -47,8 +54,12 @@ def _schedule_key(item: Item) -> tuple[Any, ...]:
     return (item.scenario != "mars", k % 10, k // 10, natural_key(item.id))
 
 
-def _work(item: Item, config: SweepConfig) -> dict[str, Any]:
-    return run_item(item, config)
+#: Seconds between two ``fsync`` of the results file (every line is flushed as soon as its item is done).
+SYNC_EVERY_S = 1.0
+
+
+def _work(item: Item, config: SweepConfig) -> Finished:
+    return finish_item(item, config)
 
 
 def _warm_parent(items: list[Item], config: SweepConfig) -> None:
@@ -79,11 +90,11 @@ def _worker_init(close_fds: tuple[int, ...]) -> None:
 
 
 def _run_local(items: list[Item], config: SweepConfig, workers: int,
-               close_fds: tuple[int, ...] = ()) -> Iterator[dict[str, Any]]:
+               close_fds: tuple[int, ...] = ()) -> Iterator[Finished]:
     workers = min(workers, len(items))
     if workers <= 1:
         for it in items:
-            yield run_item(it, config)
+            yield _work(it, config)
         return
     fork = "fork" in multiprocessing.get_all_start_methods()
     if fork:
@@ -91,11 +102,12 @@ def _run_local(items: list[Item], config: SweepConfig, workers: int,
     with sigint_blocked():  # workers start with SIGINT blocked: no traceback from a Ctrl-C at start-up
         ex = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context(
             "fork" if fork else "spawn"), initializer=_worker_init, initargs=(close_fds if fork else (),))
-        pending = {ex.submit(_work, it, config) for it in items}
+        with _gc_frozen(fork):  # the workers are forked at the first submit
+            pending = {ex.submit(_work, it, config) for it in items}
     try:
         while pending:
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for fut in sorted(done, key=lambda f: natural_key(f.result()["id"])):
+            for fut in sorted(done, key=lambda f: natural_key(f.result().record["id"])):
                 yield fut.result()
     except BaseException:
         for fut in pending:
@@ -110,6 +122,22 @@ def _run_local(items: list[Item], config: SweepConfig, workers: int,
     ex.shutdown(wait=True)
 
 
+@contextlib.contextmanager
+def _gc_frozen(frozen: bool) -> Iterator[None]:
+    """Fork inside this: the parent's objects are moved out of the garbage collector's reach
+    (:func:`gc.freeze`), so that a collection in a forked worker does not touch, and thereby copy,
+    every memory page it shares with the parent; the parent takes them back afterwards."""
+    import gc
+
+    if frozen:
+        gc.freeze()
+    try:
+        yield
+    finally:
+        if frozen:
+            gc.unfreeze()
+
+
 def _require_ray() -> Any:
     """The ``ray`` module, or the one-line ``InputError`` :data:`RAY_MISSING`."""
     try:
@@ -119,7 +147,7 @@ def _require_ray() -> Any:
     return ray
 
 
-def _run_ray(items: list[Item], config: SweepConfig, workers: int, address: str | None) -> Iterator[dict[str, Any]]:
+def _run_ray(items: list[Item], config: SweepConfig, workers: int, address: str | None) -> Iterator[Finished]:
     ray = _require_ray()
     started = False
     if not ray.is_initialized():
@@ -236,6 +264,7 @@ def _sweep(spec: SweepSpec, path: Path, fh: Any, workers: int, backend: str, add
         progress(len(done), total, None)
     t_start = time.monotonic()
     computed = 0
+    item_json: dict[str, str] = {}
     if todo:
         runner = (_run_local(todo, spec.config, int(workers), (fh.fileno(),)) if backend == "local"
                   else _run_ray(todo, spec.config, int(workers), address))
@@ -246,18 +275,28 @@ def _sweep(spec: SweepSpec, path: Path, fh: Any, workers: int, backend: str, add
                     last.seek(-1, os.SEEK_END)
                     if last.read(1) != b"\n":  # a killed run left half a line
                         fh.write("\n")
-            for rec in runner:
-                fh.write(json.dumps({"fingerprint": fp, **rec}, allow_nan=False) + "\n")
-                fh.flush()
-                os.fsync(fh.fileno())
+            synced = time.monotonic()
+            for fin in runner:
+                rec = fin.record
+                fh.write(results_line(fp, fin.encoded) + "\n")
+                fh.flush()  # a killed run keeps every finished item
+                if time.monotonic() - synced >= SYNC_EVERY_S:  # and a crashed machine most of them
+                    os.fsync(fh.fileno())
+                    synced = time.monotonic()
                 done[rec["id"]] = rec
+                item_json[rec["id"]] = fin.item_json
                 computed += 1
                 if progress:
                     progress(len(done), total, rec["id"])
                 if time_limit_s is not None and time.monotonic() - t_start > time_limit_s:
                     break
+            os.fsync(fh.fileno())
         except OSError as exc:
             raise write_error(path, exc) from None
+        except BaseException:  # Ctrl-C: the lines are flushed; sync them too if the disk lets us
+            with contextlib.suppress(OSError):
+                os.fsync(fh.fileno())
+            raise
         finally:
             close = getattr(runner, "close", None)
             if close:
@@ -269,4 +308,4 @@ def _sweep(spec: SweepSpec, path: Path, fh: Any, workers: int, backend: str, add
     order = {a: k for k, a in enumerate(spec.config.algorithms)}
     rows = tuple(Row.from_dict(r) for rec in records
                  for r in sorted(rec["rows"], key=lambda r: order.get(r["algorithm"], len(order))))
-    return SweepOutcome(rows, records, computed, reused, path, tuple(notes))
+    return SweepOutcome(rows, records, computed, reused, path, tuple(notes), item_json)

@@ -40,16 +40,31 @@ INPUT_FILES = ("planner/**/*.py", "planner/data/*", "models/*.xml", "sim/physics
 
 
 
+#: The repository root (or ``site-packages``): the folder holding ``planner/`` and ``sim/``.
+_ROOT = Path(__file__).resolve().parents[3]
+#: The last digest and the (name, size, mtime) of every file it hashed.
+_digest_cache: dict[str, Any] = {"stamp": None, "digest": ""}
+
+
+def input_files() -> list[Path]:
+    """The files :func:`inputs_digest` hashes (every match of :data:`INPUT_FILES`, in hash order)."""
+    return [f for pattern in INPUT_FILES for f in sorted(_ROOT.glob(pattern)) if f.is_file()]
+
+
 def inputs_digest() -> str:
     """Hash of the :data:`INPUT_FILES`: a changed planner, calibration or simulator starts a new
-    results file instead of mixing rows computed by two versions."""
-    root = Path(__file__).resolve().parents[2]
-    h = hashlib.sha256()
-    for pattern in INPUT_FILES:
-        for f in sorted(root.glob(pattern)):
-            if f.is_file():
-                h.update(f.relative_to(root).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")
-    return h.hexdigest()
+    results file instead of mixing rows computed by two versions.
+
+    The files are read again only when one of them changed size or modification time (or a file
+    came or went) since the last call in this process."""
+    files = input_files()
+    stamp = tuple((f.as_posix(), st.st_size, st.st_mtime_ns) for f in files for st in (f.stat(),))
+    if stamp != _digest_cache["stamp"]:
+        h = hashlib.sha256()
+        for f in files:
+            h.update(f.relative_to(_ROOT).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")
+        _digest_cache.update(stamp=stamp, digest=h.hexdigest())
+    return _digest_cache["digest"]
 
 
 @dataclass(frozen=True)
@@ -115,10 +130,20 @@ class Item:
         return cls(scenario, int(seed.removeprefix("seed=")), None if azimuth == "default" else float(azimuth))
 
     def load(self) -> Any:
-        """The :class:`planner.scenarios.Scenario` of this item."""
+        """The :class:`planner.scenarios.Scenario` of this item (the one :func:`make_spec` loaded to
+        check the grid, if it did, else loaded now)."""
         from planner.scenarios import load_scenario
 
+        checked = _checked_scenarios.pop(self.id, None)
+        if checked is not None:
+            return checked
         return load_scenario(self.scenario, seed=self.seed, sun_azimuth_deg=self.sun_azimuth_deg)
+
+
+#: Built-in ``paper-sim`` scenarios that :func:`make_spec` loaded to check a grid, by the id of the
+#: grid's item they are (seed 0, default sun): :meth:`Item.load` hands each out once instead of
+#: loading it again (forked workers inherit them). At most one per built-in environment.
+_checked_scenarios: dict[str, Any] = {}
 
 
 @dataclass(frozen=True)
@@ -199,8 +224,10 @@ def make_spec(
     for scenarios, seeds, suns in grid:
         for sc in expand_scenarios(scenarios):
             if sc not in checked:  # unknown scenario or unreadable file: InputError now, not in a worker
-                Item(sc, 0).load()
+                scenario = Item(sc, 0).load()
                 checked.add(sc)
+                if sc.startswith("paper-sim:") and 0 in seeds and None in suns:  # the item (sc, 0) takes it
+                    _checked_scenarios[Item(sc, 0).id] = scenario
             for seed in seeds:
                 for az in suns:
                     it = Item(sc, int(seed), None if az is None else float(az))

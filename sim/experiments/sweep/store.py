@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -90,6 +90,9 @@ class SweepOutcome:
         The JSONL file.
     notes
         Things the user should know (e.g. ``pareto`` skipped because it is not installed).
+    item_json
+        :func:`item_entry_json` of the items computed by this call, by item id (encoded where the
+        item ran, in a worker process when there are several).
     """
 
     rows: tuple[Row, ...]
@@ -98,6 +101,51 @@ class SweepOutcome:
     reused: int
     results_path: Path
     notes: tuple[str, ...] = field(default_factory=tuple)
+    item_json: Mapping[str, str] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Finished:
+    """A computed item as a worker hands it back: the record and its two JSON encodings.
+
+    Attributes
+    ----------
+    record
+        The JSONL record (:func:`run_item`).
+    encoded
+        ``json.dumps(record)`` (the results-file line without the fingerprint, :func:`results_line`).
+    item_json
+        :func:`item_entry_json` of the record (its entry in ``rows.json``).
+    """
+
+    record: dict[str, Any]
+    encoded: str
+    item_json: str
+
+
+def finish_item(item: Item, config: SweepConfig) -> Finished:
+    """:func:`run_item` and the JSON of its record, encoded here (in the worker that ran the item)."""
+    record = run_item(item, config)
+    return Finished(record, json.dumps(record, allow_nan=False), item_entry_json(record))
+
+
+def results_line(fingerprint: str, encoded: str) -> str:
+    """The results-file line of a record: ``json.dumps({"fingerprint": fingerprint, **record})``
+    from the record's own encoding ``encoded`` (a JSON object with at least one key)."""
+    if not encoded.startswith('{"'):
+        raise ValueError("a record must be a non-empty JSON object")
+    return '{"fingerprint": ' + json.dumps(fingerprint) + ", " + encoded[1:]
+
+
+def item_entry(record: dict[str, Any]) -> dict[str, Any]:
+    """The entry of one item in ``rows.json``: its ``id``, ``paths`` and ``wall_s``."""
+    return {"id": record["id"], "paths": record["paths"], "wall_s": record["wall_s"]}
+
+
+def item_entry_json(record: dict[str, Any]) -> str:
+    """:func:`item_entry` as ``json.dumps(..., indent=2)`` prints it inside ``rows.json``'s ``items``
+    list (two levels deep: every line after the first indented by four spaces)."""
+    return json.dumps(item_entry(record), indent=2, allow_nan=False).replace("\n", "\n    ")
 
 
 # ------------------------------------------------------------------------------------- one item
