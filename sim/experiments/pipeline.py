@@ -9,6 +9,10 @@ Identical cell paths from different algorithms are simulated once (MuJoCo is det
 the episode is relabelled for each; with ``jobs > 1`` the episodes run in worker processes and are
 taken in plan order, so nothing depends on ``jobs``. An exception (Ctrl-C included) stops the
 workers and propagates; what the observer received until then is all that was computed.
+
+MuJoCo (:mod:`sim.physics.episode`) and the ground-truth world (:mod:`sim.world`, with scipy) are
+imported when a run simulates or draws a world, not with this module: a planning-only run (a
+``--no-sim`` sweep item) does without them.
 """
 
 from __future__ import annotations
@@ -30,7 +34,7 @@ from sim.experiments.compare import Comparison
 from sim.experiments.workers import EpisodePool, guarded_plan_all
 from sim.physics.trace import EpisodeTrace
 
-if TYPE_CHECKING:  # MuJoCo, scipy and the ground-truth world are imported when a run needs them
+if TYPE_CHECKING:  # imported where a run needs them (see the module docstring)
     from sim.physics.episode import EpisodeConfig
     from sim.world.sensing import RangeSensor
     from sim.world.truth import GroundTruth, WorldParams

@@ -7,7 +7,8 @@ the single paths can be judged against the Pareto front of the same problem, and
 paths are simulated once) and yields one :class:`Row` per algorithm.
 
 Results go to ``<out>/results-<fingerprint>.jsonl``: one JSON record per finished item, appended and
-flushed as soon as the item finishes, in completion order. The fingerprint hashes everything that
+flushed as soon as the item finishes, in completion order (and synced to disk at most a second
+later, and at the end). The fingerprint hashes everything that
 changes an item's result (algorithms, simulation on/off, Pareto options, corner rule, and the
 content of the planner, rover data, calibration, simulator and rover model files), not the grid: a
 rerun, or a grown grid, skips the items already in the file; another configuration or another

@@ -5,8 +5,13 @@ item needs (:func:`_warm_parent`: the planner modules, the numba code of every a
 when simulating), by ``fork`` where there is one: they start warm in milliseconds instead of
 re-importing everything (``spawn``: about 2.5 s each). They ignore Ctrl-C (the parent stops them),
 are killed by the kernel when the parent dies, even by SIGKILL (``PR_SET_PDEATHSIG``), and there are
-never more of them than items. The results file is locked (``flock``) while a sweep uses it: a
-second sweep into the same ``--out`` is refused instead of computing every item twice.
+never more of them than items. The parent's objects are frozen out of the garbage collector while
+they fork (:func:`_gc_frozen`). A worker hands back each item's record with its JSON already
+encoded (:class:`Finished`: the results-file line and the ``rows.json`` entry): the encoding runs
+in parallel, the parent only writes. The results file is locked (``flock``) while a
+sweep uses it: a second sweep into the same ``--out`` is refused instead of computing every item
+twice. Each line is flushed when its item is done; ``fsync`` runs at most every
+:data:`SYNC_EVERY_S` and at the end.
 """
 
 from __future__ import annotations
