@@ -9,7 +9,7 @@ import math
 import types
 import typing
 from collections.abc import Iterable, Sequence
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -73,8 +73,9 @@ def rows_json(outcome: SweepOutcome) -> str:
     """
     from sim.experiments.sweep import item_entry_json
 
-    head = json.dumps({"schema": "rover.rows/1", "rows": [asdict(r) for r in outcome.rows], "items": []},
-                      indent=2, allow_nan=False)
+    names = [f.name for f in fields(Row)]  # every field a scalar: asdict without its deep copies
+    head = json.dumps({"schema": "rover.rows/1", "rows": [{n: getattr(r, n) for n in names} for r in outcome.rows],
+                       "items": []}, indent=2, allow_nan=False)
     if not outcome.records:
         return head + "\n"
     items = [outcome.item_json.get(r["id"]) or item_entry_json(r) for r in outcome.records]
