@@ -7,7 +7,8 @@ the single paths can be judged against the Pareto front of the same problem, and
 paths are simulated once) and yields one :class:`Row` per algorithm.
 
 Results go to ``<out>/results-<fingerprint>.jsonl``: one JSON record per finished item, appended and
-flushed as soon as the item finishes, in completion order. The fingerprint hashes everything that
+flushed as soon as the item finishes, in completion order (and synced to disk at most a second
+later, and at the end). The fingerprint hashes everything that
 changes an item's result (algorithms, simulation on/off, Pareto options, corner rule, and the
 content of the planner, rover data, calibration, simulator and rover model files), not the grid: a
 rerun, or a grown grid, skips the items already in the file; another configuration or another
@@ -43,13 +44,26 @@ from sim.experiments.sweep.spec import (
     SweepConfig,
     SweepSpec,
     expand_scenarios,
+    input_files,
     inputs_digest,
     load_sweep,
     make_spec,
     natural_key,
 )
-from sim.experiments.sweep.store import Row, SweepOutcome, load_results, results_path, run_item
+from sim.experiments.sweep.store import (
+    Finished,
+    Row,
+    SweepOutcome,
+    finish_item,
+    item_entry,
+    item_entry_json,
+    load_results,
+    results_line,
+    results_path,
+    run_item,
+)
 
-__all__ = ["INPUT_FILES", "RAY_MISSING", "Item", "Row", "SweepConfig", "SweepOutcome", "SweepSpec", "expand_scenarios",
-           "inputs_digest", "load_results", "load_sweep", "make_spec", "natural_key", "results_path", "run_item",
+__all__ = ["INPUT_FILES", "RAY_MISSING", "Finished", "Item", "Row", "SweepConfig", "SweepOutcome", "SweepSpec",
+           "expand_scenarios", "finish_item", "input_files", "inputs_digest", "item_entry", "item_entry_json",
+           "load_results", "load_sweep", "make_spec", "natural_key", "results_line", "results_path", "run_item",
            "run_sweep"]
