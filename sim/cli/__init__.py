@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import errno
+import gc
 import importlib
 import logging
 import os
@@ -89,3 +90,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 2
         raise
 
+
+def console_main() -> int:
+    """The ``rover`` console script and ``python -m sim.cli``: :func:`main`, then the command's
+    objects frozen out of the garbage collector (:func:`gc.freeze`) so that the interpreter's exit
+    does not walk them (0.1-0.2 s after a sweep). Files are closed and ``atexit`` handlers run as
+    before; in-process callers (tests) use :func:`main`, which leaves the collector alone."""
+    status = main()
+    gc.freeze()
+    return status
