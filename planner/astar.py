@@ -5,8 +5,10 @@ empty grid: consistent, and tighter than straight-line distance). Ties on ``f`` 
 ``g`` (the node nearer the goal; ``g`` compared to about 2^-(52 - b) relative, ``b`` the bits of a
 cell index), then to the larger flat index ``row * W + col``; successors are generated in the
 documented neighbour order of :mod:`planner.grid`. Stale heap entries are skipped lazily: with a
-consistent heuristic a cell's best entry is popped before its stale ones, so a popped entry of a
-closed cell is stale and an open cell is expanded with its current ``g``.
+consistent heuristic a cell's best entry comes out no later than its stale ones (it has the smaller
+``f``, or, when both round to the same ``f``, it is the stale one that may come first), so a cell is
+expanded once, with its current ``g`` read from its record, and later entries of a closed cell are
+skipped.
 
 Speed (the kernel runs at C++ speed; see ``benchmarks/bench_astar.py``):
 

@@ -17,7 +17,8 @@ scratch (:func:`planner.po_reference.select`):
   many members attain each end, are updated on entry and removal; the column is rescanned (one
   vector pass) only when the last member at an end leaves.
 * **Selection** (:func:`_select`): one vector pass computes every member's normalised sum with
-  multiplications by ``1 / span`` instead of divisions (exact to about ``1e-14``), a second the
+  multiplications by ``1 / span`` instead of divisions (exact to about ``1e-14``; a span too small
+  to invert, below 2^-1024, falls back to exact scores for every member), a second the
   smallest key (the score's bits, whose order is the order of non-negative doubles, with the
   member's position in the low bits), a third counts the members within ``1e-8`` of it. When that
   is one, the key names the exact argmin; otherwise those members are scored exactly as

@@ -131,22 +131,33 @@ def _select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray,
                 best = i
         return pid[best]
     _refresh(xbits, count, lohibits, lohi, dirty)
-    _approx_scores(x, count, lohi, _inverse_span(lohi, 0), _inverse_span(lohi, 1), _inverse_span(lohi, 2),
-                   _inverse_span(lohi, 3), buf)
+    r0, r1, r2, r3 = _inverse_span(lohi, 0), _inverse_span(lohi, 1), _inverse_span(lohi, 2), _inverse_span(lohi, 3)
+    if not (r0 < np.inf and r1 < np.inf and r2 < np.inf and r3 < np.inf):
+        return pid[_exact_argmin(x, pord, count, lohi, buf, np.inf, False)]  # a span below 2**-1024
+    _approx_scores(x, count, lohi, r0, r1, r2, r3, buf)
     k1 = _min_key(bufbits, count)
     convbits[0] = k1 & ~_INDEX_MASK
     limit = conv[0] + KEY_ROUNDING + SCORE_SLACK  # every score that can be the smallest is below
     if count <= _INDEX_MASK + 1 and _count_at_most(buf, count, limit) == 1:
         return pid[k1 & _INDEX_MASK]  # the only member near the smallest score: the exact argmin
+    return pid[_exact_argmin(x, pord, count, lohi, buf, limit, True)]
+
+
+@njit(cache=True, inline="always")
+def _exact_argmin(x: np.ndarray, pord: np.ndarray, count: int, lohi: np.ndarray, buf: np.ndarray,
+                  limit: float, screened: bool) -> int:
+    """Position of the member with the smallest exact score (ties to the earliest entry), among the
+    members with ``buf[i] <= limit`` when ``screened``, else among all (the first when no score is
+    below infinity, which finite criteria exclude: never an index outside the pool)."""
     best = -1
     best_score = np.inf
     for i in range(count):
-        if buf[i] <= limit:
+        if not screened or buf[i] <= limit:
             s = _exact_score(x, i, lohi)
             if s < best_score or (s == best_score and pord[i] < pord[best]):
                 best = i
                 best_score = s
-    return pid[best]
+    return max(best, 0)
 
 
 @njit(cache=True, inline="always")

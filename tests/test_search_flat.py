@@ -22,7 +22,7 @@ from planner.astar_po import (
     select,
 )
 from planner.errors import InputError
-from planner.grid import step_lengths_m
+from planner.grid import neighbour_table, step_lengths_m
 from planner.plan import plan, prepare
 from planner.po_flat_front import _front_enter, _front_leave, _probe
 from planner.po_flat_pool import NCRIT, _pool_add, _pool_remove, _select
@@ -159,3 +159,27 @@ def test_kernels_agree_through_the_planner_and_unknown_kernel_is_refused() -> No
     assert plan(problem, "astar-norm").expansions == flat.expansions
     with pytest.raises(InputError, match="unknown kernel 'fast'"):
         search_norm(problem, kernel="fast")
+
+
+def test_spans_too_small_to_invert_fall_back_to_exact_scores() -> None:
+    """A subnormal span (1 / span overflows) must not reach the approximate pass: the choice is the
+    reference's, on hand-made pools and on whole searches (found by review: a wrong cell, then a
+    crash, before the fallback)."""
+    for rows in ([[0.0, 1.0, 0.0, 0.0], [1e-310, 0.0, 0.0, 0.0], [0.0, 0.5, 1e-310, 0.0]],
+                 [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 1e-311, 0.0], [1.0, 0.0, 1e-311, 0.0]]):
+        crit = np.array(rows)
+        ol = FlatOpenList(len(crit), MODE_NORM)
+        for cell, c in enumerate(crit):
+            ol.enter(cell, c, cell)
+        assert ol.select() == select(crit, np.arange(len(crit)), MODE_NORM)
+    rng = np.random.default_rng(3)
+    for _ in range(40):
+        rows, cols = (int(v) for v in rng.integers(4, 12, 2))
+        succ = neighbour_table(np.ones((rows, cols), bool))
+        n = rows * cols
+        h = rng.integers(0, 3, n).astype(float)
+        e = rng.integers(0, 2, n) * 1e-310
+        args = (succ, np.ones(8), h, e, np.zeros((n, 8)), False, 0, n - 1)
+        for mode in (MODE_NORM, MODE_PO):
+            ref, flat = reference_kernel(*args, mode, False), flat_kernel(*args, mode)
+            assert flat[1] == ref[1] and np.array_equal(flat[0], ref[0])
