@@ -82,12 +82,20 @@ from collections.abc import Callable
 import numpy as np
 from numba import njit
 
-from planner.astar import FOUND, NO_PATH, RUNNING, check_stop_options, run_in_slices, trace_back
+from planner.astar import FOUND, NO_PATH, RUNNING, check_stop_options, run_in_slices
 from planner.errors import InputError
 from planner.grid import step_lengths_m
 from planner.po_flat import FlatSearch, flat_kernel
 from planner.po_front import _enter, _leave
-from planner.po_reference import MODE_MATLAB, MODE_NORM, MODE_PO, pareto_front, reference_kernel, select
+from planner.po_reference import (
+    MODE_MATLAB,
+    MODE_NORM,
+    MODE_PO,
+    SlicedSearch,
+    pareto_front,
+    reference_kernel,
+    select,
+)
 from planner.po_tree import _select_indexed, build_tree
 from planner.problem import SearchOutput, SearchProblem
 
@@ -176,7 +184,7 @@ def _tree(height: int, width: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return build_tree(height, width)
 
 
-class PaperSearch:
+class PaperSearch(SlicedSearch):
     """State of one run of Alg. 1 on the indexed kernel, advanced in bounded slices.
 
     Parameters are those of :func:`paper_kernel`; ``height`` defaults to ``n // width``.
@@ -234,27 +242,11 @@ class PaperSearch:
                self.fmin, self.fmax, rect, links, leaf_of, self.width, k, self.stack_n, self.stack_b, self.out)
         self.ints[0] = 1
 
-    @property
-    def expansions(self) -> int:
-        """Expansions so far."""
-        return int(self.ints[2])
-
-    def advance(self, budget: int) -> tuple[bool, int]:
-        """At most ``budget`` expansions; returns ``(finished, expansions so far)``."""
-        if self.status == RUNNING:
-            self.status = _paper_slice(
-                *self.static, *self.tree, self.g, self.parent, self.state, self.infront, self.order_of,
-                self.cn, self.wl, self.omin, self.omax, self.fmin, self.fmax, self.stack_n, self.stack_b,
-                self.out, self.seeds, self.ints, int(budget))
-        return self.status != RUNNING, self.expansions
-
-    def path(self) -> np.ndarray:
-        """Flat path of a finished search (empty when the goal is unreachable)."""
-        if self.status != FOUND:
-            return np.empty(0, np.int64)
-        if self.start == self.goal:
-            return np.array([self.start], np.int64)
-        return trace_back(self.parent, self.start, self.goal)
+    def _slice(self, budget: int) -> int:
+        return _paper_slice(
+            *self.static, *self.tree, self.g, self.parent, self.state, self.infront, self.order_of,
+            self.cn, self.wl, self.omin, self.omax, self.fmin, self.fmax, self.stack_n, self.stack_b,
+            self.out, self.seeds, self.ints, budget)
 
 
 def paper_kernel(
@@ -266,10 +258,7 @@ def paper_kernel(
     square grid)."""
     if width is None:
         width = int(round(math.sqrt(succ.shape[0])))
-    run = PaperSearch(succ, step, h, e, s_in, use_solar, start, goal, mode, width)
-    while not run.advance(1 << 40)[0]:
-        pass
-    return run.path(), run.expansions
+    return PaperSearch(succ, step, h, e, s_in, use_solar, start, goal, mode, width).run_to_end()
 
 
 @functools.cache

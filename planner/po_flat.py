@@ -44,10 +44,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from planner.astar import FOUND, NO_PATH, RUNNING, trace_back
+from planner.astar import FOUND, NO_PATH, RUNNING
 from planner.po_flat_front import _front_enter, _front_leave
 from planner.po_flat_pool import NCRIT, _pool_add, _pool_remove, _select
-from planner.po_reference import MODE_NORM
+from planner.po_reference import MODE_NORM, SlicedSearch
 
 
 @njit(cache=True, _nrt=False)  # no reference counting: see the docstring
@@ -132,7 +132,7 @@ def flat_slice(
     return status
 
 
-class FlatSearch:
+class FlatSearch(SlicedSearch):
     """State of one run of Alg. 1 on the flat kernel, advanced in bounded slices.
 
     Parameters
@@ -183,34 +183,15 @@ class FlatSearch:
                                  self.lohi, self.dirty)
         self.ints[0] = 1
 
-    @property
-    def expansions(self) -> int:
-        """Expansions so far."""
-        return int(self.ints[2])
-
-    def advance(self, budget: int) -> tuple[bool, int]:
-        """At most ``budget`` expansions; returns ``(finished, expansions so far)``."""
-        if self.status == RUNNING:
-            self.status = flat_slice(
-                *self.static, self.g, self.parent, self.state, self.order_of, self.cn, self.pos, self.nxt,
-                self.prv, self.x, self.pid, self.pord, self.lohi, self.dirty, self.buf, self.tmp, *self.bits[:3],
-                self.conv, self.bits[3], self.ints, int(budget))
-        return self.status != RUNNING, self.expansions
-
-    def path(self) -> np.ndarray:
-        """Flat path of a finished search (empty when the goal is unreachable)."""
-        if self.status != FOUND:
-            return np.empty(0, np.int64)
-        if self.start == self.goal:
-            return np.array([self.start], np.int64)
-        return trace_back(self.parent, self.start, self.goal)
+    def _slice(self, budget: int) -> int:
+        return flat_slice(
+            *self.static, self.g, self.parent, self.state, self.order_of, self.cn, self.pos, self.nxt,
+            self.prv, self.x, self.pid, self.pord, self.lohi, self.dirty, self.buf, self.tmp, *self.bits[:3],
+            self.conv, self.bits[3], self.ints, budget)
 
 
 def flat_kernel(succ: np.ndarray, step: np.ndarray, h: np.ndarray, e: np.ndarray, s_in: np.ndarray,
                 use_solar: bool, start: int, goal: int, mode: int) -> tuple[np.ndarray, int]:
     """Alg. 1 with the chosen selection rule on the flat kernel, run to the end; returns
     ``(flat path, expansions)``, the same as :func:`planner.po_reference.reference_kernel`."""
-    run = FlatSearch(succ, step, h, e, s_in, use_solar, start, goal, mode)
-    while not run.advance(1 << 40)[0]:
-        pass
-    return run.path(), run.expansions
+    return FlatSearch(succ, step, h, e, s_in, use_solar, start, goal, mode).run_to_end()

@@ -7,12 +7,56 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from planner.astar import trace_back
+from planner.astar import FOUND, RUNNING, trace_back
 from planner.pareto import dominates_kernel
 
 MODE_NORM = 0
 MODE_PO = 1
 MODE_MATLAB = 2
+
+
+
+class SlicedSearch:
+    """What the kernels' search states share (:class:`planner.po_flat.FlatSearch`,
+    :class:`planner.astar_po.PaperSearch`): bounded slices, the expansion count in ``ints[2]``, the
+    path from the parent pointers. A subclass sets ``start``, ``goal``, ``parent``, ``ints`` and
+    ``status`` and implements :meth:`_slice`."""
+
+    start: int
+    goal: int
+    parent: np.ndarray
+    ints: np.ndarray
+    status: int
+
+    def _slice(self, budget: int) -> int:
+        """Run at most ``budget`` expansions of the kernel; return its status."""
+        raise NotImplementedError
+
+    @property
+    def expansions(self) -> int:
+        """Expansions so far."""
+        return int(self.ints[2])
+
+    def advance(self, budget: int) -> tuple[bool, int]:
+        """At most ``budget`` expansions; returns ``(finished, expansions so far)``."""
+        if self.status == RUNNING:
+            self.status = self._slice(int(budget))
+        return self.status != RUNNING, self.expansions
+
+    def path(self) -> np.ndarray:
+        """Flat path of a finished search (empty when the goal is unreachable)."""
+        if self.status != FOUND:
+            return np.empty(0, np.int64)
+        if self.start == self.goal:
+            return np.array([self.start], np.int64)
+        return trace_back(self.parent, self.start, self.goal)
+
+    def run_to_end(self) -> tuple[np.ndarray, int]:
+        """The whole search at once: ``(flat path, expansions)``."""
+        while not self.advance(1 << 40)[0]:
+            pass
+        return self.path(), self.expansions
+
 
 #: Exact comparison for :func:`planner.pareto.dominates_kernel` (a compile-time constant in numba).
 _NO_TOL = np.zeros(8)
