@@ -26,7 +26,11 @@ in the same run, never absolute times):
 * ``astar-po`` / ``astar-norm`` at most 1.2 on ``mars`` at sun azimuth 70 and 250 deg (best of 5,
   as ``benchmarks/bench_astar_po.py``).
 
-Run: ``python -m benchmarks.bench_scale [--big] [--sizes 100 250] [--out logs/scale.png]``.
+Also on the goal map: the time per expansion of ``astar-norm`` / ``astar-po`` over their first
+``--goal-expansions`` expansions (open list still small), against ``astar``'s.
+
+Run: ``python -m benchmarks.bench_scale [--big] [--sizes 100 250] [--out logs/scale.png] [--no-goals |
+--goals-only] [--time-limit S]``.
 """
 
 from __future__ import annotations
@@ -38,7 +42,9 @@ from pathlib import Path
 
 import numpy as np
 
+from planner.astar_po import MODE_NORM, MODE_PO, FlatSearch, criteria_layers
 from planner.errors import FrontTooLarge, SearchStopped
+from planner.grid import step_lengths_m
 from planner.plan import plan, prepare
 from planner.scenarios import from_arrays, load_scenario, mars
 
@@ -129,9 +135,12 @@ def main() -> None:
     ap.add_argument("--time-limit", type=float, default=600.0, help="per single-path search, seconds")
     ap.add_argument("--out", type=Path, default=Path("logs/bench_scale.png"))
     ap.add_argument("--no-goals", action="store_true", help="skip the goal runs")
+    ap.add_argument("--goals-only", action="store_true", help="only the goal runs (no size table or figure)")
+    ap.add_argument("--goal-expansions", type=int, default=100_000,
+                    help="also time the first N expansions of astar-norm / astar-po on the goal map")
     ap.add_argument("--repeat", type=int, default=5, help="best of N for the mars po/norm ratio")
     args = ap.parse_args()
-    sizes = sorted(set(args.sizes + ([2000] if args.big else [])))
+    sizes = [] if args.goals_only else sorted(set(args.sizes + ([2000] if args.big else [])))
     _pin_mmap_threshold()
 
     warm = prepare(load_scenario("mars"))
@@ -152,7 +161,8 @@ def main() -> None:
                   f"{r['peak_mib']:>9.1f}  {r['outcome']}", flush=True)
         del problem
 
-    print("\ngrowth exponents b (value ~ cells^b), fitted over", ", ".join(f"{n}^2" for n in sizes))
+    if sizes:
+        print("\ngrowth exponents b (value ~ cells^b), fitted over", ", ".join(f"{n}^2" for n in sizes))
     growth_ok = {}
     for a, rs in rows.items():
         done = [(c, r) for c, r in rs if r["outcome"] == "found"]
@@ -166,8 +176,8 @@ def main() -> None:
         print(f"  {a:>11}: time {bt:5.2f}   expansions {be:5.2f}   time per expansion {bt - be:+5.2f}   "
               f"peak memory {bm:5.2f}")
 
-    _figure(rows, args.out)
-
+    if sizes:
+        _figure(rows, args.out)
     if args.no_goals:
         return
     print("\ngoals")
@@ -181,6 +191,10 @@ def main() -> None:
               f"{per * 1e9:.0f} ns/expansion, {per / base:.2f}x astar's" + (
                   "" if a == "astar" else f"  -> {'met' if r['outcome'] == 'found' and per / base <= 3 else 'NOT met'}"
                   " (finish, <= 3x)"))
+    for a, mode in (("astar-norm", MODE_NORM), ("astar-po", MODE_PO)):
+        per = first_expansions(gp, mode, args.goal_expansions)
+        print(f"  1000x1000 goal map {a:>10}: first {args.goal_expansions} expansions {per * 1e9:.0f} ns/expansion, "
+              f"{per / base:.2f}x astar's")
     for a, ok in growth_ok.items():
         print(f"  growth of time no worse than growth of expansions, {a:>11}: {'met' if ok else 'NOT met'}")
     for az in (70.0, 250.0):
@@ -192,6 +206,19 @@ def main() -> None:
         ratio = t["astar-po"] / t["astar-norm"]
         print(f"  mars az {az:5.1f}: astar-po / astar-norm = {ratio:.2f}  -> {'met' if ratio <= 1.2 else 'NOT met'}"
               " (<= 1.2)")
+
+
+def first_expansions(problem, mode: int, n: int) -> float:  # noqa: ANN001
+    """Seconds per expansion of the planner's kernel for the paper's rule ``mode`` over the first ``n``
+    expansions (the open list is still small then; it grows with the search)."""
+    h, e, s_in, solar = criteria_layers(problem)
+    args = (problem.tables.succ, step_lengths_m(problem.scenario.costmap.cell_size_m), h, e, s_in, solar,
+            problem.start_index, problem.goal_index, mode)
+    FlatSearch(*args).advance(1000)  # compiled (or loaded) outside the clock
+    run = FlatSearch(*args)
+    t0 = time.perf_counter()
+    run.advance(n)
+    return (time.perf_counter() - t0) / max(run.expansions, 1)
 
 
 def _figure(rows: dict, out: Path) -> None:
