@@ -22,6 +22,29 @@ def random_scenario(
     return from_arrays("random", occ, elev, 1.0, sun=sun, slope_limit=False)
 
 
+def random_open_list_steps(ol, rng: np.random.Generator, n: int, k: int, steps: int,  # noqa: ANN001
+                           scale: np.ndarray | None = None):  # noqa: ANN201
+    """Drive an open list ``ol`` (``state``, ``order_of``, ``enter(cell, crit, order)``,
+    ``leave(cell)``) through ``steps`` random entries, re-entries (a cell's criteria change, as when
+    its g improves; it keeps its entry order) and removals over ``n`` cells and ``k`` criteria;
+    yield the open cells after each step. Half the runs use coarse values (ties and duplicates);
+    ``scale`` multiplies the criteria (different magnitudes)."""
+    coarse = rng.random() < 0.5
+    counter = 0
+    for _ in range(steps):
+        if (ol.state == 1).any() and rng.random() < 0.3:
+            ol.leave(int(rng.choice(np.flatnonzero(ol.state == 1))))
+        else:
+            cell = int(rng.integers(n))
+            crit = rng.random(k)
+            if coarse:
+                crit = np.round(crit * 4) / 4
+            counter += 1
+            ol.enter(cell, crit if scale is None else crit * scale,
+                     counter if ol.state[cell] != 1 else int(ol.order_of[cell]))
+        yield np.flatnonzero(ol.state == 1)
+
+
 def interrupt_episode_on_call(monkeypatch, n: int) -> None:  # noqa: ANN001
     """Make ``sim.physics.episode.run_episode`` raise KeyboardInterrupt on its ``n``-th call (Ctrl-C mid-run)."""
     import sim.physics.episode

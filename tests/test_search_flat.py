@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from helpers import random_scenario
+from helpers import random_open_list_steps, random_scenario
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -92,20 +92,8 @@ def test_flat_selection_equals_scratch(m: int, k: int, seed: int, mode: int) -> 
     rng = np.random.default_rng(seed)
     n = int(rng.integers(1, 90))
     ol = FlatOpenList(n, mode)
-    coarse = rng.random() < 0.5  # coarse values: ties and duplicates happen
     scale = 10.0 ** rng.integers(-3, 4, size=k)  # criteria of very different magnitudes
-    counter = 0
-    for _ in range(m):
-        if (ol.state == 1).any() and rng.random() < 0.3:
-            ol.leave(int(rng.choice(np.flatnonzero(ol.state == 1))))
-        else:
-            cell = int(rng.integers(n))
-            crit = rng.random(k)
-            if coarse:
-                crit = np.round(crit * 4) / 4
-            counter += 1
-            ol.enter(cell, crit * scale, counter if ol.state[cell] != 1 else int(ol.order_of[cell]))
-        cells = np.flatnonzero(ol.state == 1)
+    for cells in random_open_list_steps(ol, rng, n, k, m, scale):
         if not len(cells):
             assert ol.count == 0
             continue

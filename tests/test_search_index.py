@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from helpers import random_scenario
+from helpers import random_open_list_steps, random_scenario
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -90,21 +90,8 @@ def test_indexed_selection_equals_scratch(m: int, k: int, seed: int, leaf_cells:
     recomputed from scratch, and so are the front and the ranges."""
     rng = np.random.default_rng(seed)
     rows, cols = int(rng.integers(1, 12)), int(rng.integers(1, 12))
-    n = rows * cols
     ol = OpenList(rows, cols, k, mode, leaf_cells)
-    coarse = rng.random() < 0.5  # coarse values: ties and duplicates happen
-    counter = 0
-    for _ in range(m):
-        if (ol.state == 1).any() and rng.random() < 0.3:
-            ol.leave(int(rng.choice(np.flatnonzero(ol.state == 1))))
-        else:
-            cell = int(rng.integers(n))
-            crit = rng.random(k)
-            if coarse:
-                crit = np.round(crit * 4) / 4
-            counter += 1
-            ol.enter(cell, crit, counter if ol.state[cell] != 1 else int(ol.order_of[cell]))
-        cells = np.flatnonzero(ol.state == 1)
+    for cells in random_open_list_steps(ol, rng, rows * cols, k, m):
         if not len(cells):
             assert ol.select() == -1
             continue
