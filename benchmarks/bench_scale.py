@@ -161,10 +161,10 @@ def main() -> None:
                   f"{r['peak_mib']:>9.1f}  {r['outcome']}", flush=True)
         del problem
 
+    growth_ok: dict[str, bool] = {}
     if sizes:
         print("\ngrowth exponents b (value ~ cells^b), fitted over", ", ".join(f"{n}^2" for n in sizes))
-    growth_ok = {}
-    for a, rs in rows.items():
+    for a, rs in rows.items() if sizes else ():
         done = [(c, r) for c, r in rs if r["outcome"] == "found"]
         if len(done) < 2:
             print(f"  {a:>11}: too few finished runs")

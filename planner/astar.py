@@ -42,9 +42,9 @@ import weakref
 from collections.abc import Callable
 
 import numpy as np
-from numba import njit, types
-from numba.extending import intrinsic
+from numba import njit
 
+from planner.bits import float_bits
 from planner.errors import InputError, SearchStopped
 from planner.grid import NEIGHBOUR_OFFSETS, step_lengths_m
 from planner.problem import SearchOutput, SearchProblem
@@ -104,17 +104,6 @@ def run_in_slices(
         if should_stop is not None and should_stop():
             raise SearchStopped(f"{algorithm}: stopped after {expansions} expansions ({elapsed:.3f} s)",
                                 "stopped", expansions, elapsed)
-
-
-@intrinsic
-def float_bits(typingctx, x):  # noqa: ANN001, ANN201, ARG001
-    """The bits of a double as a signed 64-bit integer (an LLVM bitcast; compiled code only)."""
-    sig = types.int64(types.float64)
-
-    def codegen(context, builder, signature, args):  # noqa: ANN001, ANN202, ARG001
-        return builder.bitcast(args[0], context.get_value_type(types.int64))
-
-    return sig, codegen
 
 
 def index_mask(cells: int) -> int:

@@ -56,16 +56,16 @@ def flat_slice(
     use_solar: bool, goal: int, mode: int, g: np.ndarray, parent: np.ndarray, state: np.ndarray,
     order_of: np.ndarray, cn: np.ndarray, pos: np.ndarray, nxt: np.ndarray, prv: np.ndarray,
     x: np.ndarray, pid: np.ndarray, pord: np.ndarray, lohi: np.ndarray, dirty: np.ndarray,
-    buf: np.ndarray, tmp: np.ndarray, xbits: np.ndarray, lohibits: np.ndarray, bufbits: np.ndarray,
-    conv: np.ndarray, convbits: np.ndarray, ints: np.ndarray, budget: int,
+    buf: np.ndarray, tmp: np.ndarray, xbits: np.ndarray, bufbits: np.ndarray, ints: np.ndarray,
+    budget: int,
 ) -> int:
     """At most ``budget`` expansions of Alg. 1 (see :mod:`planner.astar_po`); returns a status.
 
     ``ints = [open count, entry counter, expansions, pool count]``; the pool is the open list
-    (``astar-norm``) or its front; ``*bits`` are int64 views of their namesakes (``conv``: one
-    double). Compiled without numba's reference counting (``_nrt=False``; it allocates nothing): with
-    it, every inlined helper that takes arrays cost a few atomic increments and decrements, about
-    two thirds of the run time.
+    (``astar-norm``) or its front; ``xbits``, ``bufbits`` are int64 views of ``x``, ``buf``.
+    Compiled without numba's reference counting (``_nrt=False``; it allocates nothing): with it,
+    every inlined helper that takes arrays cost a few atomic increments and decrements, about two
+    thirds of the run time.
     """
     n = succ.shape[0]
     keep_front = mode != MODE_NORM
@@ -78,7 +78,7 @@ def flat_slice(
         if budget <= 0:
             status = RUNNING
             break
-        q = _select(x, xbits, pid, pord, count, lohi, lohibits, dirty, buf, bufbits, conv, convbits, mode)
+        q = _select(x, xbits, pid, pord, count, lohi, dirty, buf, bufbits, mode)
         if keep_front:
             count = _front_leave(q, cn, order_of, x, pid, pord, pos, count, lohi, dirty, nxt, prv, n, tmp)
         else:
@@ -165,9 +165,7 @@ class FlatSearch(SlicedSearch):
         self.dirty = np.zeros(NCRIT, np.bool_)
         self.buf = np.empty(n)
         self.tmp = np.empty(n if keep_front else 1, np.int64)
-        self.conv = np.empty(1)
-        self.bits = (self.x.view(np.int64), self.lohi.view(np.int64), self.buf.view(np.int64),
-                     self.conv.view(np.int64))
+        self.bits = (self.x.view(np.int64), self.buf.view(np.int64))
         self.ints = np.zeros(4, np.int64)
         self.status = RUNNING
         if self.start == self.goal:
@@ -186,8 +184,8 @@ class FlatSearch(SlicedSearch):
     def _slice(self, budget: int) -> int:
         return flat_slice(
             *self.static, self.g, self.parent, self.state, self.order_of, self.cn, self.pos, self.nxt,
-            self.prv, self.x, self.pid, self.pord, self.lohi, self.dirty, self.buf, self.tmp, *self.bits[:3],
-            self.conv, self.bits[3], self.ints, budget)
+            self.prv, self.x, self.pid, self.pord, self.lohi, self.dirty, self.buf, self.tmp, *self.bits, self.ints,
+            budget)
 
 
 def flat_kernel(succ: np.ndarray, step: np.ndarray, h: np.ndarray, e: np.ndarray, s_in: np.ndarray,

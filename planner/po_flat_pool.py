@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from planner.bits import bits_float
 from planner.po_reference import MODE_MATLAB
 
 #: Criteria columns of the pool (``g, h, e, s``).
@@ -33,10 +34,10 @@ def _okey(b: int) -> int:
 
 
 @njit(cache=True, inline="always")
-def _column_range(xbits: np.ndarray, c: int, count: int, lohibits: np.ndarray, lohi: np.ndarray) -> None:
+def _column_range(xbits: np.ndarray, c: int, count: int, lohi: np.ndarray) -> None:
     """Exact min and max of column ``c`` over the ``count`` members into ``lohi[:2, c]`` and how many
     members attain each into ``lohi[2:, c]``: vector passes over the integer keys of the doubles
-    (``xbits``, ``lohibits``: int64 views of x, lohi)."""
+    (``xbits``: the int64 view of x)."""
     lo = np.int64(INF_BITS)
     hi = -np.int64(INF_BITS)
     for i in range(count):
@@ -49,8 +50,8 @@ def _column_range(xbits: np.ndarray, c: int, count: int, lohibits: np.ndarray, l
         kx = _okey(xbits[c, i])
         nlo += np.int64(kx == lo)
         nhi += np.int64(kx == hi)
-    lohibits[0, c] = _okey(lo)
-    lohibits[1, c] = _okey(hi)
+    lohi[0, c] = bits_float(_okey(lo))
+    lohi[1, c] = bits_float(_okey(hi))
     lohi[2, c] = nlo
     lohi[3, c] = nhi
 
@@ -98,11 +99,11 @@ def _exact_score(x: np.ndarray, i: int, lohi: np.ndarray) -> float:
 
 
 @njit(cache=True, inline="always")
-def _refresh(xbits: np.ndarray, count: int, lohibits: np.ndarray, lohi: np.ndarray, dirty: np.ndarray) -> None:
+def _refresh(xbits: np.ndarray, count: int, lohi: np.ndarray, dirty: np.ndarray) -> None:
     """Recompute the ranges of the columns whose last member at an extreme left."""
     for c in range(NCRIT):
         if dirty[c]:
-            _column_range(xbits, c, count, lohibits, lohi)
+            _column_range(xbits, c, count, lohi)
             dirty[c] = False
 
 
@@ -114,13 +115,13 @@ def _inverse_span(lohi: np.ndarray, c: int) -> float:
 
 @njit(cache=True, inline="always")
 def _select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray, count: int,
-            lohi: np.ndarray, lohibits: np.ndarray, dirty: np.ndarray, buf: np.ndarray,
-            bufbits: np.ndarray, conv: np.ndarray, convbits: np.ndarray, mode: int) -> int:
+            lohi: np.ndarray, dirty: np.ndarray, buf: np.ndarray, bufbits: np.ndarray, mode: int) -> int:
     """The pool member the rule expands (see the module docstring); returns its cell.
 
-    ``buf`` holds the approximate scores (pool-sized); ``conv`` is one double and ``convbits`` its
-    int64 view. Every ``*bits`` array is the int64 view of its namesake, made once by the caller
-    (a view made here would cost two atomic reference-count updates per call).
+    ``buf`` holds the approximate scores (pool-sized). ``xbits`` and ``bufbits`` are the int64 views
+    of ``x`` and ``buf``, made once by the caller: a view made here would cost reference counting
+    per call, and the vector passes need them (reading the same doubles through
+    :func:`planner.bits.float_bits` measured 45 % slower: the loops no longer vectorise).
     """
     if count == 1:
         return pid[0]
@@ -130,14 +131,13 @@ def _select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray,
             if x[0, i] < x[0, best] or (x[0, i] == x[0, best] and pord[i] < pord[best]):
                 best = i
         return pid[best]
-    _refresh(xbits, count, lohibits, lohi, dirty)
+    _refresh(xbits, count, lohi, dirty)
     r0, r1, r2, r3 = _inverse_span(lohi, 0), _inverse_span(lohi, 1), _inverse_span(lohi, 2), _inverse_span(lohi, 3)
     if not (r0 < np.inf and r1 < np.inf and r2 < np.inf and r3 < np.inf):
         return pid[_exact_argmin(x, pord, count, lohi, buf, np.inf, False)]  # a span below 2**-1024
     _approx_scores(x, count, lohi, r0, r1, r2, r3, buf)
     k1 = _min_key(bufbits, count)
-    convbits[0] = k1 & ~_INDEX_MASK
-    limit = conv[0] + KEY_ROUNDING + SCORE_SLACK  # every score that can be the smallest is below
+    limit = bits_float(k1 & ~_INDEX_MASK) + KEY_ROUNDING + SCORE_SLACK  # every score that can be the smallest is below
     if count <= _INDEX_MASK + 1 and _count_at_most(buf, count, limit) == 1:
         return pid[k1 & _INDEX_MASK]  # the only member near the smallest score: the exact argmin
     return pid[_exact_argmin(x, pord, count, lohi, buf, limit, True)]

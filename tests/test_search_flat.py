@@ -46,7 +46,6 @@ class FlatOpenList:
         self.dirty = np.zeros(NCRIT, np.bool_)
         self.buf = np.zeros(n)
         self.tmp = np.zeros(n, np.int64)
-        self.conv = np.zeros(1)
         self.count = 0
 
     def _pool(self) -> tuple:
@@ -74,9 +73,8 @@ class FlatOpenList:
         self.state[cell] = 0
 
     def select(self) -> int:
-        return int(_select(self.x, self.x.view(np.int64), self.pid, self.pord, self.count, self.lohi,
-                           self.lohi.view(np.int64), self.dirty, self.buf, self.buf.view(np.int64), self.conv,
-                           self.conv.view(np.int64), self.mode))
+        return int(_select(self.x, self.x.view(np.int64), self.pid, self.pord, self.count, self.lohi, self.dirty,
+                           self.buf, self.buf.view(np.int64), self.mode))
 
     def pool(self) -> set[int]:
         return set(self.pid[: self.count].tolist())
