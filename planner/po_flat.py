@@ -4,9 +4,9 @@ open list, or its Pareto front) held as dense criterion columns and scanned with
 The searches' open lists are short compared with the grid (about 100 cells on ``mars``; 650 in the
 first 100 000 expansions of the 1000x1000 goal map of ``benchmarks/bench_scale.py``, up to about
 10 000 later; the front holds 60-80 % of them), and their normalised sums are nearly level (on that
-map, bounding boxes of 32 or 128 members sorted by entry, cell, ``g`` or ``g + h`` ruled out 0-13 %
-of the members after six million expansions, and a heap of linear keys had to be rebuilt in a
-quarter of the expansions as the ranges moved), so a scan of a few contiguous columns beats an
+map, bounding boxes of 32 or 128 members sorted by entry, cell, ``g`` or ``g + h`` rule out 0-14 %
+of the members after six million expansions, ``benchmarks/pool_bounds.py``; a heap of linear keys,
+tried, had to be rebuilt too often as the ranges moved), so a scan of a few contiguous columns beats an
 index over them. Every choice is the one of recomputing the front and the normalisation from
 scratch (:func:`planner.po_reference.select`):
 
