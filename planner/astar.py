@@ -17,8 +17,8 @@ Speed (the kernel runs at C++ speed; see ``benchmarks/bench_astar.py``):
   is valid only when its stamp belongs to the current call (``stamp == open`` or ``closed``, two
   values per call), so nothing is cleared between calls: the first call allocates, later calls
   on the same map touch only the cells they reach.
-* **One move mask per cell** (:func:`planner.grid.move_mask` semantics, built from the problem's
-  successor table): bit ``k`` is set when move ``k`` stays on the grid, ends on a passable cell
+* **One move mask per cell** (:func:`planner.grid.successor_mask` of the problem's successor
+  table): bit ``k`` is set when move ``k`` stays on the grid, ends on a passable cell
   and obeys the corner rule, so a successor costs one bit test and one add of a flat offset.
 * ``(g, stamp)`` of a cell share one 16-byte record (one cache line per neighbour visit); a heap
   entry is two integers, the bits of ``f`` and a key holding the bits of ``g`` with the cell index
@@ -46,7 +46,7 @@ from numba import njit
 
 from planner.bits import float_bits
 from planner.errors import InputError, SearchStopped
-from planner.grid import NEIGHBOUR_OFFSETS, step_lengths_m
+from planner.grid import NEIGHBOUR_OFFSETS, step_lengths_m, successor_mask
 from planner.problem import SearchOutput, SearchProblem
 
 SQRT2_M1 = math.sqrt(2.0) - 1.0
@@ -135,20 +135,6 @@ def trace_back(parent: np.ndarray, start: int, goal: int) -> np.ndarray:
         path[i] = v
         v = parent[v]
     return path
-
-
-@njit(cache=True)
-def mask_from_successors(succ: np.ndarray) -> np.ndarray:
-    """Per-cell move mask: bit ``k`` set where ``succ[i, k] >= 0`` (the successor table's rules)."""
-    n = succ.shape[0]
-    out = np.zeros(n, np.uint8)
-    for i in range(n):
-        b = 0
-        for k in range(8):
-            if succ[i, k] >= 0:
-                b |= 1 << k
-        out[i] = b
-    return out
 
 
 @njit(cache=True, inline="always")
@@ -369,7 +355,7 @@ def workspace(problem: SearchProblem) -> AStarWorkspace:
     with _WS_LOCK:
         ws = _WORKSPACES.get(problem)
         if ws is None:
-            ws = AStarWorkspace(mask_from_successors(problem.tables.succ), problem.width)
+            ws = AStarWorkspace(successor_mask(problem.tables.succ), problem.width)
             _WORKSPACES[problem] = ws
         return ws
 

@@ -140,17 +140,15 @@ def neighbour_table(passable: np.ndarray, corner_cutting: bool = False) -> np.nd
     return table.reshape(h * w, 8)
 
 
-def move_mask(passable: np.ndarray, corner_cutting: bool = False) -> np.ndarray:
-    """Per-cell move mask of the 8-connected grid graph: bit ``k`` of ``mask[i]`` is set when move
-    ``k`` of :data:`NEIGHBOUR_OFFSETS` from flat cell ``i`` is allowed (the rules of
-    :func:`neighbour_table`, which it is built from).
+def successor_mask(succ: np.ndarray) -> np.ndarray:
+    """Per-cell move mask of a successor table: bit ``k`` of ``mask[i]`` is set where
+    ``succ[i, k] >= 0`` (``uint8``, one per cell; what :mod:`planner.astar` tests per move)."""
+    return np.packbits(np.asarray(succ) >= 0, axis=1, bitorder="little")[:, 0]
 
-    Returns
-    -------
-    numpy.ndarray
-        ``uint8`` array of shape ``(H * W,)``.
-    """
-    return np.packbits(neighbour_table(passable, corner_cutting) >= 0, axis=1, bitorder="little")[:, 0]
+
+def move_mask(passable: np.ndarray, corner_cutting: bool = False) -> np.ndarray:
+    """The :func:`successor_mask` of :func:`neighbour_table` (the grid's move rules)."""
+    return successor_mask(neighbour_table(passable, corner_cutting))
 
 
 def step_lengths_m(cell_size_m: float) -> np.ndarray:

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 from helpers import random_scenario
 
-from planner.astar import AStarWorkspace, mask_from_successors, run_in_slices, workspace
+from planner.astar import AStarWorkspace, run_in_slices, workspace
 from planner.errors import InputError, SearchStopped
-from planner.grid import step_lengths_m
+from planner.grid import move_mask, step_lengths_m, successor_mask
 from planner.plan import plan, prepare
 from planner.scenarios import from_arrays, mars
 
@@ -113,13 +113,14 @@ def test_workspace_reuse_equals_a_fresh_workspace() -> None:
     free = np.flatnonzero(problem.scenario.costmap.passable.ravel())
     for _ in range(30):
         s, g = (int(v) for v in rng.choice(free, 2))
-        fresh = AStarWorkspace(mask_from_successors(problem.tables.succ), problem.width).run(s, g, step, 1.0)
+        fresh = AStarWorkspace(successor_mask(problem.tables.succ), problem.width).run(s, g, step, 1.0)
         again = ws.run(s, g, step, 1.0)
         assert np.array_equal(fresh[0], again[0]) and fresh[1] == again[1]
 
 
 def test_move_mask_matches_successor_table() -> None:
     problem = prepare(random_scenario(9, 11, 5, 0.3), corner_cutting=False)
-    mask = mask_from_successors(problem.tables.succ)
+    mask = successor_mask(problem.tables.succ)
     bits = (mask[:, None] >> np.arange(8)) & 1
     assert np.array_equal(bits.astype(bool), problem.tables.succ >= 0)
+    assert np.array_equal(move_mask(problem.scenario.costmap.passable), mask)  # the same rules
