@@ -2,7 +2,8 @@
 
 Search time only (tables built once, JIT warmed), best of N alternating runs, at sun azimuth 70 and
 250 deg, on the planner's flat kernel (:mod:`planner.po_flat`), and for comparison the tree kernel
-(``kernel="tree"``) and the original kernel (plain scans, ``planner.astar_po.reference_kernel``).
+(``kernel="tree"``), the original kernel (plain scans, ``planner.astar_po.reference_kernel``) and
+the flat kernel compiled *with* numba's reference counting (what ``_nrt=False`` saves).
 Run: ``python -m benchmarks.bench_astar_po``. Goal: ratio at most 1.2.
 """
 
@@ -10,11 +11,25 @@ from __future__ import annotations
 
 import argparse
 
+from numba import njit
+
 from benchmarks.common import best_of
 from planner.astar_po import KERNELS, MODE_NORM, MODE_PO, criteria_layers, reference_kernel, search_norm, search_po
 from planner.grid import step_lengths_m
 from planner.plan import prepare
+from planner.po_flat import FlatSearch, flat_slice
 from planner.scenarios import load_scenario
+
+_counted_slice = njit(flat_slice.py_func)  # the same kernel with numba's reference counting on
+
+
+class CountedFlatSearch(FlatSearch):
+    """:class:`planner.po_flat.FlatSearch` on :data:`_counted_slice`."""
+
+    def _slice(self, budget: int) -> int:
+        return _counted_slice(*self.static, self.g, self.parent, self.state, self.order_of, self.cn, self.pos,
+                              self.nxt, self.prv, self.x, self.pid, self.pord, self.lohi, self.dirty, self.buf,
+                              self.tmp, *self.bits, self.ints, budget)
 
 
 def main() -> None:
@@ -32,16 +47,20 @@ def main() -> None:
                     dt = fn(problem, kernel=kernel).time_s
                     t[a, kernel] = min(dt, t.get((a, kernel), float("inf")))
         h, e, s_in, solar = criteria_layers(problem)
-        args_k = (problem.tables.succ, step_lengths_m(1.0), h, e, s_in, solar, problem.start_index,
-                  problem.goal_index)
+        args_k = (problem.tables.succ, step_lengths_m(problem.scenario.costmap.cell_size_m), h, e, s_in, solar,
+                  problem.start_index, problem.goal_index)
         for name, mode in (("astar-norm", MODE_NORM), ("astar-po", MODE_PO)):
             reference_kernel(*args_k, mode, True)
             t[name, "reference"], _ = best_of(lambda mode=mode, a=args_k: reference_kernel(*a, mode, True),
                                               args.repeat)
+        for name, mode in (("astar-norm", MODE_NORM), ("astar-po", MODE_PO)):
+            CountedFlatSearch(*args_k, mode).run_to_end()  # compiled outside the clock
+            t[name, "counted"], _ = best_of(lambda mode=mode, a=args_k: CountedFlatSearch(*a, mode).run_to_end(),
+                                            args.repeat)
         flat_po, flat_norm = t["astar-po", "flat"], t["astar-norm", "flat"]
         print(f"mars az {az:5.1f}: astar-norm {flat_norm * 1e3:7.2f} ms, astar-po {flat_po * 1e3:7.2f} ms "
               f"(flat kernel, the planner's), ratio po/norm = {flat_po / flat_norm:.2f}  (goal <= 1.2)")
-        for kernel in ("tree", "reference"):
+        for kernel in ("tree", "reference", "counted"):
             tn, tp = t["astar-norm", kernel], t["astar-po", kernel]
             print(f"  {kernel:9s} kernel: astar-norm {tn * 1e3:7.2f} ms, astar-po {tp * 1e3:7.2f} ms, po/norm "
                   f"{tp / tn:.2f}; flat / {kernel}: norm {flat_norm / tn:.2f}, po {flat_po / tp:.2f}")

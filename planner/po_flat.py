@@ -64,8 +64,8 @@ def flat_slice(
     ``ints = [open count, entry counter, expansions, pool count]``; the pool is the open list
     (``astar-norm``) or its front; ``xbits``, ``bufbits`` are int64 views of ``x``, ``buf``.
     Compiled without numba's reference counting (``_nrt=False``; it allocates nothing): with it,
-    every inlined helper that takes arrays cost a few atomic increments and decrements, about two
-    thirds of the run time.
+    every inlined helper that takes arrays costs a few atomic increments and decrements, and the
+    kernel takes 1.3-2.3x as long (``benchmarks/bench_astar_po.py``, "counted").
     """
     n = succ.shape[0]
     keep_front = mode != MODE_NORM
