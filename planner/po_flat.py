@@ -46,6 +46,7 @@ from numba import njit
 
 from planner.astar import FOUND, NO_PATH, RUNNING
 from planner.po_flat_front import _front_enter, _front_leave
+from planner.po_flat_index import new_index
 from planner.po_flat_pool import NCRIT, _pool_add, _pool_remove, _select
 from planner.po_reference import MODE_NORM, SlicedSearch
 
@@ -57,7 +58,7 @@ def flat_slice(
     order_of: np.ndarray, cn: np.ndarray, pos: np.ndarray, nxt: np.ndarray, prv: np.ndarray,
     x: np.ndarray, pid: np.ndarray, pord: np.ndarray, lohi: np.ndarray, dirty: np.ndarray,
     buf: np.ndarray, tmp: np.ndarray, xbits: np.ndarray, bufbits: np.ndarray, ints: np.ndarray,
-    budget: int,
+    ix: tuple, budget: int,
 ) -> int:
     """At most ``budget`` expansions of Alg. 1 (see :mod:`planner.astar_po`); returns a status.
 
@@ -78,11 +79,11 @@ def flat_slice(
         if budget <= 0:
             status = RUNNING
             break
-        q = _select(x, xbits, pid, pord, count, lohi, dirty, buf, bufbits, mode)
+        q = _select(x, xbits, pid, pord, pos, count, lohi, dirty, buf, bufbits, mode, ix)
         if keep_front:
-            count = _front_leave(q, cn, order_of, x, pid, pord, pos, count, lohi, dirty, nxt, prv, n, tmp)
+            count = _front_leave(q, cn, order_of, x, pid, pord, pos, count, lohi, dirty, nxt, prv, n, tmp, ix)
         else:
-            count = _pool_remove(q, x, pid, pord, pos, count, lohi, dirty)
+            count = _pool_remove(q, x, pid, pord, pos, count, lohi, dirty, ix)
         state[q] = 2
         m -= 1
         expansions += 1
@@ -104,9 +105,9 @@ def flat_slice(
             if sj == 1:
                 if keep_front:
                     count = _front_leave(j, cn, order_of, x, pid, pord, pos, count, lohi, dirty, nxt, prv, n,
-                                         tmp)
+                                         tmp, ix)
                 else:
-                    count = _pool_remove(j, x, pid, pord, pos, count, lohi, dirty)
+                    count = _pool_remove(j, x, pid, pord, pos, count, lohi, dirty, ix)
             else:  # new, or closed and reopened (line 15)
                 counter += 1
                 order_of[j] = counter
@@ -119,9 +120,9 @@ def flat_slice(
             cn[j, 2] = e[j]
             cn[j, 3] = s_in[q, d] if use_solar else 0.0
             if keep_front:
-                count = _front_enter(j, cn, order_of, x, pid, pord, pos, count, lohi, dirty, nxt, prv, n)
+                count = _front_enter(j, cn, order_of, x, pid, pord, pos, count, lohi, dirty, nxt, prv, n, ix)
             else:
-                count = _pool_add(j, cn, order_of, x, pid, pord, pos, count, lohi, dirty)
+                count = _pool_add(j, cn, order_of, x, pid, pord, pos, count, lohi, dirty, ix)
         if found:
             status = FOUND
             break
@@ -139,10 +140,13 @@ class FlatSearch(SlicedSearch):
     ----------
     succ, step, h, e, s_in, use_solar, start, goal, mode
         As for :func:`planner.po_reference.reference_kernel`.
+    **index
+        Options of the score index (:func:`planner.po_flat_index.new_index`: ``min_count``,
+        ``quiet``, ``per_bucket``); the defaults are the planner's, tests lower them.
     """
 
     def __init__(self, succ: np.ndarray, step: np.ndarray, h: np.ndarray, e: np.ndarray,
-                 s_in: np.ndarray, use_solar: bool, start: int, goal: int, mode: int) -> None:
+                 s_in: np.ndarray, use_solar: bool, start: int, goal: int, mode: int, **index: int) -> None:
         n = succ.shape[0]
         self.static = (np.ascontiguousarray(succ), np.ascontiguousarray(step, dtype=np.float64),
                        np.ascontiguousarray(h, dtype=np.float64), np.ascontiguousarray(e, dtype=np.float64),
@@ -167,6 +171,7 @@ class FlatSearch(SlicedSearch):
         self.tmp = np.empty(n if keep_front else 1, np.int64)
         self.bits = (self.x.view(np.int64), self.buf.view(np.int64))
         self.ints = np.zeros(4, np.int64)
+        self.ix = new_index(n, **index)
         self.status = RUNNING
         if self.start == self.goal:
             self.status = FOUND
@@ -178,18 +183,19 @@ class FlatSearch(SlicedSearch):
         if keep_front:
             self.nxt[n + start] = self.prv[n + start] = n + start
         self.ints[3] = _pool_add(self.start, self.cn, self.order_of, self.x, self.pid, self.pord, self.pos, 0,
-                                 self.lohi, self.dirty)
+                                 self.lohi, self.dirty, self.ix)
         self.ints[0] = 1
 
     def _slice(self, budget: int) -> int:
         return flat_slice(
             *self.static, self.g, self.parent, self.state, self.order_of, self.cn, self.pos, self.nxt,
             self.prv, self.x, self.pid, self.pord, self.lohi, self.dirty, self.buf, self.tmp, *self.bits, self.ints,
-            budget)
+            self.ix, budget)
 
 
 def flat_kernel(succ: np.ndarray, step: np.ndarray, h: np.ndarray, e: np.ndarray, s_in: np.ndarray,
-                use_solar: bool, start: int, goal: int, mode: int) -> tuple[np.ndarray, int]:
+                use_solar: bool, start: int, goal: int, mode: int, **index: int) -> tuple[np.ndarray, int]:
     """Alg. 1 with the chosen selection rule on the flat kernel, run to the end; returns
-    ``(flat path, expansions)``, the same as :func:`planner.po_reference.reference_kernel`."""
-    return FlatSearch(succ, step, h, e, s_in, use_solar, start, goal, mode).run_to_end()
+    ``(flat path, expansions)``, the same as :func:`planner.po_reference.reference_kernel`
+    (``index``: options of the score index, see :class:`FlatSearch`)."""
+    return FlatSearch(succ, step, h, e, s_in, use_solar, start, goal, mode, **index).run_to_end()

@@ -68,7 +68,7 @@ def _unlink(nxt: np.ndarray, prv: np.ndarray, v: int) -> None:
 @njit(cache=True, inline="always")
 def _front_enter(v: int, cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pid: np.ndarray,
                  pord: np.ndarray, pos: np.ndarray, count: int, lohi: np.ndarray, dirty: np.ndarray,
-                 nxt: np.ndarray, prv: np.ndarray, n: int) -> int:
+                 nxt: np.ndarray, prv: np.ndarray, n: int, ix: tuple) -> int:
     """Open cell ``v`` (criteria in ``cn[v]``) joins the front or the list of a front cell that
     dominates it; returns the new front size."""
     a0, a1, a2, a3 = cn[v, 0], cn[v, 1], cn[v, 2], cn[v, 3]
@@ -85,7 +85,7 @@ def _front_enter(v: int, cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pi
         if _dominated_member(x, i, a0, a1, a2, a3):
             d -= 1
             f = pid[i]
-            count = _pool_remove(f, x, pid, pord, pos, count, lohi, dirty)
+            count = _pool_remove(f, x, pid, pord, pos, count, lohi, dirty, ix)
             fh = n + f
             if nxt[fh] != fh:  # splice f's list into v's
                 first = nxt[fh]
@@ -97,7 +97,7 @@ def _front_enter(v: int, cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pi
                 prv[after] = last
             _link_after(nxt, prv, head, f)
         i -= 1
-    return _pool_add(v, cn, order_of, x, pid, pord, pos, count, lohi, dirty)
+    return _pool_add(v, cn, order_of, x, pid, pord, pos, count, lohi, dirty, ix)
 
 
 @njit(cache=True, inline="always")
@@ -111,12 +111,12 @@ def _lex_less(cn: np.ndarray, a: int, b: int) -> bool:
 @njit(cache=True, inline="always")
 def _front_leave(v: int, cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pid: np.ndarray,
                  pord: np.ndarray, pos: np.ndarray, count: int, lohi: np.ndarray, dirty: np.ndarray,
-                 nxt: np.ndarray, prv: np.ndarray, n: int, tmp: np.ndarray) -> int:
+                 nxt: np.ndarray, prv: np.ndarray, n: int, tmp: np.ndarray, ix: tuple) -> int:
     """Open cell ``v`` leaves the structure; the cells it held in its list are re-checked."""
     if pos[v] < 0:
         _unlink(nxt, prv, v)
         return count
-    count = _pool_remove(v, x, pid, pord, pos, count, lohi, dirty)
+    count = _pool_remove(v, x, pid, pord, pos, count, lohi, dirty, ix)
     head = n + v
     nc = 0
     y = nxt[head]
@@ -144,5 +144,5 @@ def _front_leave(v: int, cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pi
             zh = n + z
             nxt[zh] = zh
             prv[zh] = zh
-            count = _pool_add(z, cn, order_of, x, pid, pord, pos, count, lohi, dirty)
+            count = _pool_add(z, cn, order_of, x, pid, pord, pos, count, lohi, dirty, ix)
     return count

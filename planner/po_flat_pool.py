@@ -7,10 +7,13 @@ import numpy as np
 from numba import njit
 
 from planner.bits import bits_float
+from planner.po_flat_index import CRIT, VALID, ix_candidates, ix_insert, ix_range, ix_ready, ix_remove
 from planner.po_reference import MODE_MATLAB
 
 #: Criteria columns of the pool (``g, h, e, s``).
 NCRIT = 4
+#: The index's pruning slack: twice :data:`SCORE_SLACK`, so no member within it of the smallest is lost.
+PRUNE_SLACK = 2e-8
 #: Members whose approximate score is within this (plus :data:`KEY_ROUNDING`) of the smallest are
 #: scored exactly; larger than twice the approximation's error (about 1e-14) plus the key rounding.
 SCORE_SLACK = 1e-8
@@ -99,11 +102,16 @@ def _exact_score(x: np.ndarray, i: int, lohi: np.ndarray) -> float:
 
 
 @njit(cache=True, inline="always")
-def _refresh(xbits: np.ndarray, count: int, lohi: np.ndarray, dirty: np.ndarray) -> None:
-    """Recompute the ranges of the columns whose last member at an extreme left."""
+def _refresh(xbits: np.ndarray, count: int, lohi: np.ndarray, dirty: np.ndarray, ix: tuple) -> None:
+    """Recompute the ranges of the columns whose last member at an extreme left (the index's
+    criterion from its extreme buckets while the index is valid)."""
+    ixi = ix[4]
     for c in range(NCRIT):
         if dirty[c]:
-            _column_range(xbits, c, count, lohi)
+            if ixi[VALID] != 0 and c == ixi[CRIT]:
+                ix_range(c, lohi, ix)
+            else:
+                _column_range(xbits, c, count, lohi)
             dirty[c] = False
 
 
@@ -114,8 +122,8 @@ def _inverse_span(lohi: np.ndarray, c: int) -> float:
 
 
 @njit(cache=True, inline="always")
-def _select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray, count: int,
-            lohi: np.ndarray, dirty: np.ndarray, buf: np.ndarray, bufbits: np.ndarray, mode: int) -> int:
+def _select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray, pos: np.ndarray, count: int,
+            lohi: np.ndarray, dirty: np.ndarray, buf: np.ndarray, bufbits: np.ndarray, mode: int, ix: tuple) -> int:
     """The pool member the rule expands (see the module docstring); returns its cell.
 
     ``buf`` holds the approximate scores (pool-sized). ``xbits`` and ``bufbits`` are the int64 views
@@ -131,16 +139,50 @@ def _select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray,
             if x[0, i] < x[0, best] or (x[0, i] == x[0, best] and pord[i] < pord[best]):
                 best = i
         return pid[best]
-    _refresh(xbits, count, lohi, dirty)
+    _refresh(xbits, count, lohi, dirty, ix)
     r0, r1, r2, r3 = _inverse_span(lohi, 0), _inverse_span(lohi, 1), _inverse_span(lohi, 2), _inverse_span(lohi, 3)
     if not (r0 < np.inf and r1 < np.inf and r2 < np.inf and r3 < np.inf):
         return pid[_exact_argmin(x, pord, count, lohi, buf, np.inf, False)]  # a span below 2**-1024
+    if ix_ready(x, pid, count, lohi, r0, r1, r2, r3, ix):
+        return _index_select(x, pord, pos, lohi, buf, ix)
     _approx_scores(x, count, lohi, r0, r1, r2, r3, buf)
     k1 = _min_key(bufbits, count)
     limit = bits_float(k1 & ~_INDEX_MASK) + KEY_ROUNDING + SCORE_SLACK  # every score that can be the smallest is below
     if count <= _INDEX_MASK + 1 and _count_at_most(buf, count, limit) == 1:
         return pid[k1 & _INDEX_MASK]  # the only member near the smallest score: the exact argmin
     return pid[_exact_argmin(x, pord, count, lohi, buf, limit, True)]
+
+
+@njit(cache=True, inline="always")
+def _index_select(x: np.ndarray, pord: np.ndarray, pos: np.ndarray, lohi: np.ndarray, buf: np.ndarray,
+                  ix: tuple) -> int:
+    """The selection through the score index (:mod:`planner.po_flat_index`): its candidates, then
+    the same filter and exact re-scoring as the vector passes."""
+    hn, ixi, work = ix[1], ix[4], ix[6]
+    b = ixi[CRIT]
+    ncand, best = ix_candidates(lohi[0, b], _inverse_span(lohi, b), PRUNE_SLACK, ix, buf)
+    limit = best + SCORE_SLACK
+    near = 0
+    last = 0
+    for i in range(ncand):
+        if buf[i] <= limit:
+            near += 1
+            last = i
+    if near == 1:
+        return hn[0, work[1, last]]
+    best_cell = -1
+    best_score = np.inf
+    best_ord = 0
+    for i in range(ncand):
+        if buf[i] <= limit:
+            v = hn[0, work[1, i]]
+            p = pos[v]
+            s = _exact_score(x, p, lohi)
+            if best_cell < 0 or s < best_score or (s == best_score and pord[p] < best_ord):
+                best_cell = v
+                best_score = s
+                best_ord = pord[p]
+    return best_cell
 
 
 @njit(cache=True, inline="always")
@@ -162,7 +204,7 @@ def _exact_argmin(x: np.ndarray, pord: np.ndarray, count: int, lohi: np.ndarray,
 
 @njit(cache=True, inline="always")
 def _pool_add(v: int, cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pid: np.ndarray,
-              pord: np.ndarray, pos: np.ndarray, count: int, lohi: np.ndarray, dirty: np.ndarray) -> int:
+              pord: np.ndarray, pos: np.ndarray, count: int, lohi: np.ndarray, dirty: np.ndarray, ix: tuple) -> int:
     """Append cell ``v`` to the pool; returns the new count.
 
     ``lohi`` rows: each column's min, max, and the number of members at the min and at the max
@@ -185,13 +227,15 @@ def _pool_add(v: int, cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pid: 
     pid[count] = v
     pord[count] = order_of[v]
     pos[v] = count
+    ix_insert(v, cn, ix)
     return count + 1
 
 
 @njit(cache=True, inline="always")
 def _pool_remove(v: int, x: np.ndarray, pid: np.ndarray, pord: np.ndarray, pos: np.ndarray,
-                 count: int, lohi: np.ndarray, dirty: np.ndarray) -> int:
+                 count: int, lohi: np.ndarray, dirty: np.ndarray, ix: tuple) -> int:
     """Remove cell ``v`` from the pool (the last member fills its place); returns the new count."""
+    ix_remove(v, ix)
     p = pos[v]
     for c in range(NCRIT):
         if not dirty[c]:

@@ -25,14 +25,16 @@ from planner.errors import InputError
 from planner.grid import neighbour_table, step_lengths_m
 from planner.plan import plan, prepare
 from planner.po_flat_front import _front_enter, _front_leave, _probe
+from planner.po_flat_index import new_index
 from planner.po_flat_pool import NCRIT, _pool_add, _pool_remove, _select
 
 
 class FlatOpenList:
     """An open list held by the flat kernel's structures, filled and emptied by hand."""
 
-    def __init__(self, n: int, mode: int) -> None:
+    def __init__(self, n: int, mode: int, **index: int) -> None:
         self.n, self.mode = n, mode
+        self.ix = new_index(n, **index)
         self.state = np.zeros(n, np.int8)
         self.order_of = np.zeros(n, np.int64)
         self.cn = np.zeros((n, NCRIT))
@@ -59,22 +61,23 @@ class FlatOpenList:
         self.order_of[cell] = order
         self.state[cell] = 1
         if self.mode == MODE_NORM:
-            self.count = _pool_add(cell, self.cn, self.order_of, *self._pool(), self.count, self.lohi, self.dirty)
+            self.count = _pool_add(cell, self.cn, self.order_of, *self._pool(), self.count, self.lohi, self.dirty,
+                                   self.ix)
         else:
             self.count = _front_enter(cell, self.cn, self.order_of, *self._pool(), self.count, self.lohi,
-                                      self.dirty, self.nxt, self.prv, self.n)
+                                      self.dirty, self.nxt, self.prv, self.n, self.ix)
 
     def leave(self, cell: int) -> None:
         if self.mode == MODE_NORM:
-            self.count = _pool_remove(cell, *self._pool(), self.count, self.lohi, self.dirty)
+            self.count = _pool_remove(cell, *self._pool(), self.count, self.lohi, self.dirty, self.ix)
         else:
             self.count = _front_leave(cell, self.cn, self.order_of, *self._pool(), self.count, self.lohi,
-                                      self.dirty, self.nxt, self.prv, self.n, self.tmp)
+                                      self.dirty, self.nxt, self.prv, self.n, self.tmp, self.ix)
         self.state[cell] = 0
 
     def select(self) -> int:
-        return int(_select(self.x, self.x.view(np.int64), self.pid, self.pord, self.count, self.lohi, self.dirty,
-                           self.buf, self.buf.view(np.int64), self.mode))
+        return int(_select(self.x, self.x.view(np.int64), self.pid, self.pord, self.pos, self.count, self.lohi,
+                           self.dirty, self.buf, self.buf.view(np.int64), self.mode, self.ix))
 
     def pool(self) -> set[int]:
         return set(self.pid[: self.count].tolist())
