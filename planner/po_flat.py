@@ -142,7 +142,7 @@ class FlatSearch(SlicedSearch):
         As for :func:`planner.po_reference.reference_kernel`.
     **index
         Options of the score index (:func:`planner.po_flat_index.new_index`: ``min_count``,
-        ``quiet``, ``per_bucket``); the defaults are the planner's, tests lower them.
+        ``drift``, ``per_bucket``); the defaults are the planner's, tests vary them.
     """
 
     def __init__(self, succ: np.ndarray, step: np.ndarray, h: np.ndarray, e: np.ndarray,

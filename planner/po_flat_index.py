@@ -2,34 +2,40 @@
 criterion, each bucket a binary heap on the weighted sum of the other criteria.
 
 The paper's normalised sum of a member is ``sum_c (x_c - lo_c) * r_c`` with ``r_c = 1 / span_c``
-over the pool's ranges. On large maps the ranges of all criteria but one stay put for hundreds of
-expansions (on the 1000x1000 goal map of ``benchmarks/bench_scale.py``, only the minimum of ``e``
-moves, at 16-45 % of the expansions; the other seven ends change at under 1 %). With the other
-ranges fixed, a member's sum splits into a fixed key ``A = sum_{c != b} (x_c - lo_c) * r_c``, known at
-entry, and the moving term ``(x_b - lo_b) * r_b`` of the one criterion ``b``. The index keeps the
-members in buckets of ``x_b`` (equal widths over ``x_b``'s range when built), each bucket a min-heap
-on ``A``; a bucket's sums are at least its heap's root plus the term of the smallest ``x_b`` it
-ever held, so a branch and bound over the buckets (best bound first, then every bucket whose bound
-does not exceed the best sum found) visits only the heap nodes whose sum can be within the slack of
-the smallest, and collects them as candidates for the exact re-scoring of
-:func:`planner.po_flat_pool._select`.
+over the pool's ranges. On large maps the ranges of all criteria but one barely move (on the
+1000x1000 goal map of ``benchmarks/bench_scale.py``, only the minimum of ``e`` moves often, at
+16-45 % of the expansions; the other seven ends change at under 1 %). A member's sum then splits
+into a key ``A = sum_{c != b} (x_c - lo0_c) * w0_c``, made at entry with the ranges of the last
+build, and the term ``(x_b - lo_b) * r_b`` of the one criterion ``b``, computed with today's range.
+The keys' error against today's other ranges is bounded for all members at once (it is linear in
+each criterion over its range: :func:`ix_ready`). The index keeps the members in buckets of
+``x_b`` (equal widths over ``x_b``'s range when built, widened by :data:`MARGIN`), each bucket a
+min-heap on ``A``, and a complete binary tree over the buckets of the smallest key and the
+smallest ``x_b`` under each node: a lower bound of every sum beneath. A branch and bound down the
+tree (the better child first) and into the heaps visits only the nodes whose sum can be within
+the slack of the smallest, and hands them to :func:`planner.po_flat_pool._select`, which scores
+them afresh and exactly as the vector pass would: the same choice, bit for bit.
 
-The index is valid while the ranges of the criteria other than ``b`` equal those it was built with;
-the pool stops using it when they move (or a bucket fills), and rebuilds it once they have stayed
-put for :data:`QUIET` selections (the criterion ``b`` is then the one whose range moved last).
-Per expansion, with ``m`` members in ``k`` buckets: ``O(k)`` for the bounds (one contiguous pass),
-``O(log(m / k))`` per entry or removal, and the visited heap nodes (about the members within one
-bucket's width of the smallest sum, plus their children); a rebuild costs ``O(m)``.
+The index is built once the pool holds :data:`MIN_COUNT` members, and rebuilt when the keys'
+error spread passes :data:`DRIFT`, a bucket at either end crowds (``x_b``'s range moved past the
+margin) or the slots run out. Per expansion, with ``m`` members in ``k`` buckets:
+``O(log k + log(m / k))`` per entry or removal, and the visited tree and heap nodes per selection
+(the buckets within about a bucket's width of the smallest sum, times the tree's depth, and their
+members that near); a rebuild costs ``O(m + k)``.
 
 Arrays (``ix`` is the tuple ``(hf, hn, bk, bf, ixi, ixf, work)``; ``n`` slots, ``B`` buckets at most):
 
-* ``hf`` (2, n) float: per slot, the key ``A`` and the member's ``x_b``;
-* ``hn`` (3, n) int: ``hn[0, slot]`` the cell in a slot; ``hn[1, cell]`` its slot, ``hn[2, cell]``
-  its bucket;
-* ``bk`` (3, B) int: per bucket, first slot, members, capacity (buckets are contiguous runs of
-  slots, capacities sum to at most ``n``);
-* ``bf`` (3, B) float: per bucket, the smallest ``x_b`` it held since the build, its heap's root
-  key (``inf`` when empty), and scratch for the bounds;
+* ``hf`` (n, 2) float: per slot, the key ``A`` and the member's ``x_b`` (side by side: one cache line);
+* ``hn`` (3, n) int: ``hn[0, slot]`` the pool position of the member in a slot; ``hn[1, p]`` the
+  slot of the member at pool position ``p``, ``hn[2, p]`` its bucket (all indexed by compact
+  positions, never by cells: a build touches no map-sized array);
+* ``bk`` (4, B) int: per bucket, first slot, members, capacity (buckets are contiguous runs of
+  slots, packed at a build with room for half as many again; a full bucket moves to the end of the
+  slots in use with twice the room, and when none is left the index is rebuilt); the last row is
+  the search stack of :func:`ix_candidates`;
+* ``bf`` (3, 2B) float: a complete binary tree over the buckets (leaves from ``ixi[LEAVES]``): at a
+  leaf, the smallest ``x_b`` the bucket held since the build and its heap's root key (``inf`` when
+  empty); at a node, the minima of its children's; the last row is scratch for :func:`ix_candidates`;
 * ``ixi``, ``ixf``: the scalars below; ``work`` (2, n) int: the search stack and the candidates.
 """
 
@@ -46,36 +52,42 @@ PER_BUCKET = 4
 #: Buckets cover the criterion's range when built widened by this share of its span on each side
 #: (the range drifts: values beyond go to the end buckets, whose crowding triggers a rebuild).
 MARGIN = 0.5
-#: Pool size from which the index is built, and the selections the other ranges must stay put first.
+#: Pool size from which the index is built.
 MIN_COUNT = 384
-QUIET = 8
-#: ``ixi`` slots: validity, the bucketed criterion, buckets in use, the two thresholds above,
-#: members per bucket, builds so far, then per criterion the selections since its range moved.
-VALID, CRIT, NBUCKETS, MINCOUNT, QUIETK, PERBUCKET, BUILDS, LEAVES, QUIET0 = 0, 1, 2, 3, 4, 5, 6, 7, 8
-IXI_LEN = QUIET0 + NCRIT
-#: ``ixf`` slots: the ranges and inverse spans built with, the bucket origin and inverse width, and
-#: the ranges at the previous selection.
-LO, HI, R, ORIGIN, INVW, PLO, PHI = 0, 4, 8, 12, 13, 14, 18
-IXF_LEN = PHI + NCRIT
+#: Largest spread of the keys' error (see :func:`ix_ready`) before a rebuild, in units of the sum.
+DRIFT = 2e-3
+#: Decay of the per-criterion rate of range changes that picks the bucketed criterion at a build.
+DECAY = 0.95
+#: ``ixi`` slots: validity, the bucketed criterion, buckets in use, the pool size above, members
+#: per bucket, builds so far, the tree's first leaf, slots in use.
+VALID, CRIT, NBUCKETS, MINCOUNT, PERBUCKET, BUILDS, LEAVES, USED = 0, 1, 2, 3, 4, 5, 6, 7
+IXI_LEN = 8
+#: ``ixf`` slots: the ranges and inverse spans the keys were made with, the bucket origin and
+#: inverse width, the ranges at the previous selection, the rates of change, the keys' error
+#: bounds at this selection, the drift allowed.
+LO, HI, R, ORIGIN, INVW, PLO, PHI, RATE, SHIFT_LO, SHIFT_HI, DRIFTV = 0, 4, 8, 12, 13, 14, 18, 22, 26, 27, 28
+IXF_LEN = 29
 
 
-def new_index(n: int, min_count: int = MIN_COUNT, quiet: int = QUIET, per_bucket: int = PER_BUCKET) -> tuple:
+def new_index(n: int, min_count: int = MIN_COUNT, drift: float = DRIFT, per_bucket: int = PER_BUCKET) -> tuple:
     """Arrays of an empty (invalid) index over at most ``n`` members.
 
     Parameters
     ----------
     n
         Slots: the most members the pool can hold (the grid's cells).
-    min_count, quiet, per_bucket
-        Pool size from which the index is built, selections the other ranges must stay put before,
-        and members per bucket at a build (tests use small values to exercise the index on small pools).
+    min_count, drift, per_bucket
+        Pool size from which the index is built, error spread of the keys allowed before a rebuild,
+        and members per bucket at a build (tests use small and extreme values to exercise the
+        index on small pools).
     """
     ixi = np.zeros(IXI_LEN, np.int64)
-    ixi[MINCOUNT], ixi[QUIETK], ixi[PERBUCKET] = max(int(min_count), 2), max(int(quiet), 0), max(int(per_bucket), 1)
+    ixi[MINCOUNT], ixi[PERBUCKET] = max(int(min_count), 2), max(int(per_bucket), 1)
     ixf = np.zeros(IXF_LEN)
-    ixf[PLO:] = np.nan  # no previous selection: every range counts as just moved
-    return (np.empty((2, n)), np.empty((3, n), np.int64), np.zeros((4, MAX_BUCKETS), np.int64),
-            np.zeros((2, 2 * MAX_BUCKETS)), ixi, ixf, np.empty((2, n), np.int64))
+    ixf[PLO:RATE] = np.nan  # no previous selection: every range counts as just moved
+    ixf[DRIFTV] = max(float(drift), 0.0)
+    return (np.empty((n, 2)), np.empty((3, n), np.int64), np.zeros((4, MAX_BUCKETS), np.int64),
+            np.zeros((3, 2 * MAX_BUCKETS)), ixi, ixf, np.empty((2, n), np.int64))
 
 
 @njit(cache=True, inline="always")
@@ -89,8 +101,12 @@ def _tree_up(bf: np.ndarray, i: int) -> None:
     """Recompute the minima on the path from leaf ``i``'s parent to the root."""
     i >>= 1
     while i >= 1:
-        bf[0, i] = min(bf[0, 2 * i], bf[0, 2 * i + 1])
-        bf[1, i] = min(bf[1, 2 * i], bf[1, 2 * i + 1])
+        e = min(bf[0, 2 * i], bf[0, 2 * i + 1])
+        a = min(bf[1, 2 * i], bf[1, 2 * i + 1])
+        if e == bf[0, i] and a == bf[1, i]:
+            break  # an unchanged node leaves its ancestors unchanged
+        bf[0, i] = e
+        bf[1, i] = a
         i >>= 1
 
 
@@ -113,9 +129,9 @@ def _key(cn: np.ndarray, v: int, b: int, ixf: np.ndarray) -> float:
 
 @njit(cache=True, inline="always")
 def _swap(hf: np.ndarray, hn: np.ndarray, s: int, t: int) -> None:
-    k, v, cs = hf[0, s], hf[1, s], hn[0, s]
-    hf[0, s], hf[1, s], hn[0, s] = hf[0, t], hf[1, t], hn[0, t]
-    hf[0, t], hf[1, t], hn[0, t] = k, v, cs
+    k, v, cs = hf[s, 0], hf[s, 1], hn[0, s]
+    hf[s, 0], hf[s, 1], hn[0, s] = hf[t, 0], hf[t, 1], hn[0, t]
+    hf[t, 0], hf[t, 1], hn[0, t] = k, v, cs
     hn[1, hn[0, s]] = s
     hn[1, cs] = t
 
@@ -124,7 +140,7 @@ def _swap(hf: np.ndarray, hn: np.ndarray, s: int, t: int) -> None:
 def _sift_up(hf: np.ndarray, hn: np.ndarray, st: int, i: int) -> int:
     while i > 0:
         p = (i - 1) >> 1
-        if hf[0, st + p] <= hf[0, st + i]:
+        if hf[st + p, 0] <= hf[st + i, 0]:
             break
         _swap(hf, hn, st + p, st + i)
         i = p
@@ -137,17 +153,40 @@ def _sift_down(hf: np.ndarray, hn: np.ndarray, st: int, cnt: int, i: int) -> Non
         c = 2 * i + 1
         if c >= cnt:
             break
-        if c + 1 < cnt and hf[0, st + c + 1] < hf[0, st + c]:
+        if c + 1 < cnt and hf[st + c + 1, 0] < hf[st + c, 0]:
             c += 1
-        if hf[0, st + i] <= hf[0, st + c]:
+        if hf[st + i, 0] <= hf[st + c, 0]:
             break
         _swap(hf, hn, st + i, st + c)
         i = c
 
 
 @njit(cache=True, inline="always")
-def ix_insert(v: int, cn: np.ndarray, ix: tuple) -> None:
-    """Member cell ``v`` with criteria ``cn[v]`` enters the index (if valid; a full bucket invalidates it)."""
+def _grow(k: int, ix: tuple) -> bool:
+    """Move full bucket ``k`` to the end of the slots in use with twice the room; False if none is left."""
+    hf, hn, bk, _, ixi, _, _ = ix
+    cnt = bk[1, k]
+    cap = 2 * bk[2, k] + 4
+    dst = ixi[USED]
+    if dst + cap > hf.shape[0]:
+        return False
+    src = bk[0, k]
+    for i in range(cnt):
+        hf[dst + i, 0] = hf[src + i, 0]
+        hf[dst + i, 1] = hf[src + i, 1]
+        c = hn[0, src + i]
+        hn[0, dst + i] = c
+        hn[1, c] = dst + i
+    bk[0, k] = dst
+    bk[2, k] = cap
+    ixi[USED] = dst + cap
+    return True
+
+
+@njit(cache=True, inline="always")
+def ix_insert(v: int, p: int, cn: np.ndarray, ix: tuple) -> None:
+    """Member cell ``v`` at pool position ``p``, criteria ``cn[v]``, enters the index (if valid; a
+    crowded end bucket or no room left invalidates it)."""
     hf, hn, bk, bf, ixi, ixf, _ = ix
     if ixi[VALID] == 0:
         return
@@ -155,27 +194,30 @@ def ix_insert(v: int, cn: np.ndarray, ix: tuple) -> None:
     xb = cn[v, b]
     k = _bucket_of(xb, ixf, ixi[NBUCKETS])
     cnt = bk[1, k]
-    if cnt == bk[2, k] or ((k == 0 or k == ixi[NBUCKETS] - 1) and cnt >= 4 * ixi[PERBUCKET] + 4):
-        ixi[VALID] = 0  # full, or the range drifted past the margin: rebuilt at a next selection
+    if (k == 0 or k == ixi[NBUCKETS] - 1) and cnt >= 4 * ixi[PERBUCKET] + 4:
+        ixi[VALID] = 0  # the range drifted past the margin: rebuilt at a next selection
+        return
+    if cnt == bk[2, k] and not _grow(k, ix):
+        ixi[VALID] = 0  # no room left: rebuilt (compacted) at a next selection
         return
     st = bk[0, k]
     s = st + cnt
-    hf[0, s] = _key(cn, v, b, ixf)
-    hf[1, s] = xb
-    hn[0, s] = v
-    hn[1, v] = s
-    hn[2, v] = k
+    hf[s, 0] = _key(cn, v, b, ixf)
+    hf[s, 1] = xb
+    hn[0, s] = p
+    hn[1, p] = s
+    hn[2, p] = k
     bk[1, k] = cnt + 1
     if _sift_up(hf, hn, st, cnt) == 0 or xb < bf[0, ixi[LEAVES] + k]:
         leaf = ixi[LEAVES] + k
         bf[0, leaf] = min(bf[0, leaf], xb)
-        bf[1, leaf] = hf[0, st]
+        bf[1, leaf] = hf[st, 0]
         _tree_up(bf, leaf)
 
 
 @njit(cache=True, inline="always")
 def ix_remove(v: int, ix: tuple) -> None:
-    """Member cell ``v`` leaves the index (if valid)."""
+    """The member at pool position ``v`` leaves the index (if valid)."""
     hf, hn, bk, bf, ixi, _, _ = ix
     if ixi[VALID] == 0:
         return
@@ -188,7 +230,7 @@ def ix_remove(v: int, ix: tuple) -> None:
         _swap(hf, hn, st + i, st + cnt)  # the last member fills the hole, then finds its place
         if _sift_up(hf, hn, st, i) == i:
             _sift_down(hf, hn, st, cnt, i)
-    root = hf[0, st] if cnt > 0 else np.inf
+    root = hf[st, 0] if cnt > 0 else np.inf
     leaf = ixi[LEAVES] + k
     if root != bf[1, leaf]:
         bf[1, leaf] = root
@@ -196,12 +238,24 @@ def ix_remove(v: int, ix: tuple) -> None:
 
 
 @njit(cache=True, inline="always")
-def ix_build(x: np.ndarray, pid: np.ndarray, count: int, lohi: np.ndarray, r0: float, r1: float, r2: float,
+def ix_move(src: int, dst: int, ix: tuple) -> None:
+    """The member at pool position ``src`` moved to ``dst`` (the pool fills holes from its end)."""
+    hn, ixi = ix[1], ix[4]
+    if ixi[VALID] == 0:
+        return
+    s = hn[1, src]
+    hn[0, s] = dst
+    hn[1, dst] = s
+    hn[2, dst] = hn[2, src]
+
+
+@njit(cache=True, inline="always")
+def ix_build(x: np.ndarray, count: int, lohi: np.ndarray, r0: float, r1: float, r2: float,
              r3: float, b: int, ix: tuple) -> None:
     """Build the index over the ``count`` pool members, bucketing criterion ``b``, with the current
     ranges ``lohi`` and inverse spans ``r0 .. r3``."""
     hf, hn, bk, bf, ixi, ixf, _ = ix
-    n = hf.shape[1]
+    n = hf.shape[0]
     for c in range(NCRIT):
         ixf[LO + c] = lohi[0, c]
         ixf[HI + c] = lohi[1, c]
@@ -224,35 +278,37 @@ def ix_build(x: np.ndarray, pid: np.ndarray, count: int, lohi: np.ndarray, r0: f
         bk[1, k] = 0
     for i in range(count):
         k = _bucket_of(x[b, i], ixf, nb)
-        hn[2, pid[i]] = k
+        hn[2, i] = k
         bk[1, k] += 1
-    extra = (n - count) // nb
-    st = 0
+    room = 0
     for k in range(nb):
+        room += bk[1, k] + max(bk[1, k] // 2, 2)
+    st = 0
+    for k in range(nb):  # compact: room for half as many again (if all fit); a full bucket moves (_grow)
         bk[0, k] = st
-        bk[2, k] = bk[1, k] + extra
+        bk[2, k] = bk[1, k] + max(bk[1, k] // 2, 2) if room <= n else bk[1, k]
         st += bk[2, k]
         bk[1, k] = 0
+    ixi[USED] = st
     for i in range(count):
-        v = pid[i]
-        k = hn[2, v]
+        k = hn[2, i]
         s = bk[0, k] + bk[1, k]
         bk[1, k] += 1
         key = 0.0
         for c in range(NCRIT):
             if c != b:
                 key += (x[c, i] - ixf[LO + c]) * ixf[R + c]
-        hf[0, s] = key
-        hf[1, s] = x[b, i]
-        hn[0, s] = v
-        hn[1, v] = s
+        hf[s, 0] = key
+        hf[s, 1] = x[b, i]
+        hn[0, s] = i
+        hn[1, i] = s
         bf[0, leaves + k] = min(bf[0, leaves + k], x[b, i])
     for k in range(nb):  # Floyd's heap construction per bucket
         cnt = bk[1, k]
         for i in range((cnt >> 1) - 1, -1, -1):
             _sift_down(hf, hn, bk[0, k], cnt, i)
         if cnt > 0:
-            bf[1, leaves + k] = hf[0, bk[0, k]]
+            bf[1, leaves + k] = hf[bk[0, k], 0]
     for i in range(leaves - 1, 0, -1):
         bf[0, i] = min(bf[0, 2 * i], bf[0, 2 * i + 1])
         bf[1, i] = min(bf[1, 2 * i], bf[1, 2 * i + 1])
@@ -264,30 +320,33 @@ def ix_build(x: np.ndarray, pid: np.ndarray, count: int, lohi: np.ndarray, r0: f
 def ix_range(b: int, lohi: np.ndarray, ix: tuple) -> None:
     """Exact min and max of criterion ``b`` over the members, and how many attain each, into
     ``lohi[:, b]``, from the lowest and the highest non-empty buckets only (bucketing is monotone in
-    ``x_b``, so they hold the extremes)."""
-    hf, _, bk, _, ixi, _, _ = ix
-    nb = ixi[NBUCKETS]
-    k = 0
-    while k < nb and bk[1, k] == 0:
-        k += 1
-    if k == nb:
+    ``x_b``, so they hold the extremes; the tree finds them: a node holds members when its root
+    key is finite)."""
+    hf, _, bk, bf, ixi, _, _ = ix
+    leaves = ixi[LEAVES]
+    if not bf[1, 1] < np.inf:
         return
+    i = 1
+    while i < leaves:
+        i = 2 * i if bf[1, 2 * i] < np.inf else 2 * i + 1
+    k = i - leaves
     lo = np.inf
     nlo = 0.0
     for s in range(bk[0, k], bk[0, k] + bk[1, k]):
-        v = hf[1, s]
+        v = hf[s, 1]
         if v < lo:
             lo = v
             nlo = 1.0
         elif v == lo:
             nlo += 1.0
-    k = nb - 1
-    while bk[1, k] == 0:
-        k -= 1
+    i = 1
+    while i < leaves:
+        i = 2 * i + 1 if bf[1, 2 * i + 1] < np.inf else 2 * i
+    k = i - leaves
     hi = -np.inf
     nhi = 0.0
     for s in range(bk[0, k], bk[0, k] + bk[1, k]):
-        v = hf[1, s]
+        v = hf[s, 1]
         if v > hi:
             hi = v
             nhi = 1.0
@@ -302,29 +361,31 @@ def ix_range(b: int, lohi: np.ndarray, ix: tuple) -> None:
 @njit(cache=True, inline="always")
 def _explore(k: int, lo_b: float, r_b: float, slack: float, best: float, ncand: int, ix: tuple,
              buf: np.ndarray) -> tuple[int, float]:
-    """Visit bucket ``k``'s heap nodes whose sum can be within ``slack`` of the best so far; append
-    the slots of those that are to ``work[1]`` and their sums to ``buf``."""
-    hf, _, bk, bf, ixi, _, work = ix
+    """Visit bucket ``k``'s heap nodes whose sum can be within ``slack`` of the best so far (the
+    smallest upper bound of a sum seen); append the slots of those that can to ``work[1]`` and
+    the lower bounds of their sums to ``buf``."""
+    hf, _, bk, bf, ixi, ixf, work = ix
     st = bk[0, k]
     cnt = bk[1, k]
     if cnt == 0:
         return ncand, best
+    shift_lo, shift_hi = ixf[SHIFT_LO], ixf[SHIFT_HI]
     leaf = ixi[LEAVES] + k
-    edge = (max(bf[0, leaf], lo_b) - lo_b) * r_b
+    edge = (max(bf[0, leaf], lo_b) - lo_b) * r_b + shift_lo
     top = 0
     work[0, 0] = 0
     while top >= 0:
         i = work[0, top]
         top -= 1
         s = st + i
-        if hf[0, s] + edge > best + slack:
+        if hf[s, 0] + edge > best + slack:
             continue
-        sc = hf[0, s] + (hf[1, s] - lo_b) * r_b
-        if sc <= best + slack:
+        sc = hf[s, 0] + (hf[s, 1] - lo_b) * r_b
+        if sc + shift_lo <= best + slack:
             work[1, ncand] = s
-            buf[ncand] = sc
+            buf[ncand] = sc + shift_lo
             ncand += 1
-            best = min(best, sc)
+            best = min(best, sc + shift_hi)
         c = 2 * i + 1
         if c < cnt:
             top += 1
@@ -338,62 +399,84 @@ def _explore(k: int, lo_b: float, r_b: float, slack: float, best: float, ncand: 
 @njit(cache=True, inline="always")
 def ix_candidates(lo_b: float, r_b: float, slack: float, ix: tuple, buf: np.ndarray) -> tuple[int, float]:
     """Branch and bound over the tree of buckets (the child with the smaller bound first, nodes
-    whose bound exceeds the best sum found plus ``slack`` cut): ``(candidates, smallest approximate
-    sum)``; the candidates' slots are in ``work[1]`` and their sums in ``buf`` (a superset of the
-    members within ``slack`` of the smallest, which the caller filters)."""
+    whose lower bound exceeds the best upper bound found plus ``slack`` cut): ``(candidates,
+    smallest upper bound of a sum)``; the candidates' slots are in ``work[1]`` and the lower bounds
+    of their sums in ``buf``: every member whose sum is within ``slack`` of the smallest is among
+    them (the caller re-scores them)."""
     _, _, bk, bf, ixi, _, _ = ix
     leaves = ixi[LEAVES]
-    stack = bk[3]
+    stack = bk[3]  # nodes put aside, and their bounds in bf[2]
     best = np.inf
     ncand = 0
-    top = 0
-    stack[0] = 1
-    while top >= 0:
-        i = stack[top]
+    top = -1
+    shift_lo = ix[5][SHIFT_LO]
+    i = 1
+    bi = _bound(bf, 1, lo_b, r_b) + shift_lo
+    while True:
+        if bi <= best + slack:  # false for empty nodes too (inf or nan)
+            if i >= leaves:
+                ncand, best = _explore(i - leaves, lo_b, r_b, slack, best, ncand, ix, buf)
+            else:  # go down the child with the smaller bound, put the other aside
+                a, c = 2 * i, 2 * i + 1
+                ba, bc = _bound(bf, a, lo_b, r_b) + shift_lo, _bound(bf, c, lo_b, r_b) + shift_lo
+                if bc < ba:
+                    a, c, ba, bc = c, a, bc, ba
+                if bc <= best + slack:
+                    top += 1
+                    stack[top] = c
+                    bf[2, top] = bc
+                i, bi = a, ba
+                continue
+        if top < 0:
+            break
+        i, bi = stack[top], bf[2, top]
         top -= 1
-        if not _bound(bf, i, lo_b, r_b) <= best + slack:  # also cuts empty nodes (inf or nan)
-            continue
-        if i >= leaves:
-            ncand, best = _explore(i - leaves, lo_b, r_b, slack, best, ncand, ix, buf)
-            continue
-        a, c = 2 * i, 2 * i + 1
-        if _bound(bf, c, lo_b, r_b) < _bound(bf, a, lo_b, r_b):
-            a, c = c, a
-        stack[top + 1] = c
-        stack[top + 2] = a  # the better child on top
-        top += 2
     return ncand, best
 
 
 @njit(cache=True, inline="always")
-def ix_ready(x: np.ndarray, pid: np.ndarray, count: int, lohi: np.ndarray, r0: float, r1: float, r2: float,
+def ix_ready(x: np.ndarray, count: int, lohi: np.ndarray, r0: float, r1: float, r2: float,
              r3: float, ix: tuple) -> bool:
-    """At a selection, with exact ranges ``lohi``: count the selections each range has stayed put,
-    drop the index if a range other than its criterion's moved, build it if the pool is large and
-    all ranges but one have been quiet long enough; returns whether the index can select."""
+    """At a selection, with exact ranges ``lohi`` and inverse spans ``r0 .. r3``: whether the index
+    can select, (re)building it when the pool is large enough and it is invalid or its keys drifted.
+
+    The keys were made with the ranges of the build (``lo0``, ``w0``); the sum with today's ranges
+    differs from key plus ``x_b``'s term by ``sum_{c != b} (x_c - lo_c) w_c - (x_c - lo0_c) w0_c``,
+    linear in each ``x_c`` over today's ``[lo_c, hi_c]``, so between its values at the ends: their
+    sums, ``SHIFT_LO`` and ``SHIFT_HI`` (widened by ``1e-12``), bound every member's error, and the
+    branch and bound uses them (:func:`ix_candidates`). A build happens when their spread exceeds
+    the drift allowed; the bucketed criterion is then the one whose range has moved most often."""
     _, _, _, _, ixi, ixf, _ = ix
     for c in range(NCRIT):
-        if lohi[0, c] != ixf[PLO + c] or lohi[1, c] != ixf[PHI + c]:
-            ixi[QUIET0 + c] = 0
-        else:
-            ixi[QUIET0 + c] += 1
+        moved = lohi[0, c] != ixf[PLO + c] or lohi[1, c] != ixf[PHI + c]
+        rate = ixf[RATE + c] * DECAY + (1.0 if moved else 0.0)
+        ixf[RATE + c] = rate if rate > 1e-100 else 0.0  # never subnormal: that arithmetic is ~100x slower
         ixf[PLO + c] = lohi[0, c]
         ixf[PHI + c] = lohi[1, c]
     if ixi[VALID] != 0:
         b = ixi[CRIT]
+        lo_sum = 0.0
+        hi_sum = 0.0
         for c in range(NCRIT):
-            if c != b and (lohi[0, c] != ixf[LO + c] or lohi[1, c] != ixf[HI + c]):
-                ixi[VALID] = 0
-        if ixi[VALID] != 0:
+            if c != b:
+                w = r0 if c == 0 else r1 if c == 1 else r2 if c == 2 else r3
+                lo, hi, lo0, w0 = lohi[0, c], lohi[1, c], ixf[LO + c], ixf[R + c]
+                t1 = -(lo - lo0) * w0
+                t2 = (hi - lo) * w - (hi - lo0) * w0
+                lo_sum += min(t1, t2)
+                hi_sum += max(t1, t2)
+        if hi_sum - lo_sum <= ixf[DRIFTV]:
+            ixf[SHIFT_LO] = lo_sum - 1e-12
+            ixf[SHIFT_HI] = hi_sum + 1e-12
             return True
+        ixi[VALID] = 0
     if count < ixi[MINCOUNT]:
         return False
     b = 0
     for c in range(1, NCRIT):
-        if ixi[QUIET0 + c] < ixi[QUIET0 + b]:
+        if ixf[RATE + c] > ixf[RATE + b]:
             b = c
-    for c in range(NCRIT):
-        if c != b and ixi[QUIET0 + c] < ixi[QUIETK]:
-            return False
-    ix_build(x, pid, count, lohi, r0, r1, r2, r3, b, ix)
+    ix_build(x, count, lohi, r0, r1, r2, r3, b, ix)
+    ixf[SHIFT_LO] = -1e-12
+    ixf[SHIFT_HI] = 1e-12
     return True

@@ -7,7 +7,7 @@ import numpy as np
 from numba import njit
 
 from planner.bits import bits_float
-from planner.po_flat_index import CRIT, VALID, ix_candidates, ix_insert, ix_range, ix_ready, ix_remove
+from planner.po_flat_index import CRIT, VALID, ix_candidates, ix_insert, ix_move, ix_range, ix_ready, ix_remove
 from planner.po_reference import MODE_MATLAB
 
 #: Criteria columns of the pool (``g, h, e, s``).
@@ -143,8 +143,8 @@ def _select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray,
     r0, r1, r2, r3 = _inverse_span(lohi, 0), _inverse_span(lohi, 1), _inverse_span(lohi, 2), _inverse_span(lohi, 3)
     if not (r0 < np.inf and r1 < np.inf and r2 < np.inf and r3 < np.inf):
         return pid[_exact_argmin(x, pord, count, lohi, buf, np.inf, False)]  # a span below 2**-1024
-    if ix_ready(x, pid, count, lohi, r0, r1, r2, r3, ix):
-        return _index_select(x, pord, pos, lohi, buf, ix)
+    if ix_ready(x, count, lohi, r0, r1, r2, r3, ix):
+        return pid[_index_select(x, pord, pos, lohi, r0, r1, r2, r3, buf, ix)]
     _approx_scores(x, count, lohi, r0, r1, r2, r3, buf)
     k1 = _min_key(bufbits, count)
     limit = bits_float(k1 & ~_INDEX_MASK) + KEY_ROUNDING + SCORE_SLACK  # every score that can be the smallest is below
@@ -154,35 +154,43 @@ def _select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray,
 
 
 @njit(cache=True, inline="always")
-def _index_select(x: np.ndarray, pord: np.ndarray, pos: np.ndarray, lohi: np.ndarray, buf: np.ndarray,
-                  ix: tuple) -> int:
-    """The selection through the score index (:mod:`planner.po_flat_index`): its candidates, then
-    the same filter and exact re-scoring as the vector passes."""
+def _index_select(x: np.ndarray, pord: np.ndarray, pos: np.ndarray, lohi: np.ndarray, r0: float, r1: float,
+                  r2: float, r3: float, buf: np.ndarray, ix: tuple) -> int:
+    """Pool position of the selection through the score index (:mod:`planner.po_flat_index`): its
+    candidates scored afresh as the vector pass scores, then the same filter and exact re-scoring."""
     hn, ixi, work = ix[1], ix[4], ix[6]
     b = ixi[CRIT]
     ncand, best = ix_candidates(lohi[0, b], _inverse_span(lohi, b), PRUNE_SLACK, ix, buf)
-    limit = best + SCORE_SLACK
+    l0, l1, l2, l3 = lohi[0, 0], lohi[0, 1], lohi[0, 2], lohi[0, 3]
+    least = np.inf
+    kept = 0
+    for i in range(ncand):
+        if buf[i] <= best + PRUNE_SLACK:
+            p = hn[0, work[1, i]]
+            sc = (x[0, p] - l0) * r0 + (x[1, p] - l1) * r1 + (x[2, p] - l2) * r2 + (x[3, p] - l3) * r3
+            work[1, kept] = p
+            buf[kept] = sc
+            kept += 1
+            least = min(least, sc)
+    limit = least + SCORE_SLACK
     near = 0
     last = 0
-    for i in range(ncand):
+    for i in range(kept):
         if buf[i] <= limit:
             near += 1
-            last = i
+            last = work[1, i]
     if near == 1:
-        return hn[0, work[1, last]]
-    best_cell = -1
+        return last
+    best_p = -1
     best_score = np.inf
-    best_ord = 0
-    for i in range(ncand):
+    for i in range(kept):
         if buf[i] <= limit:
-            v = hn[0, work[1, i]]
-            p = pos[v]
+            p = work[1, i]
             s = _exact_score(x, p, lohi)
-            if best_cell < 0 or s < best_score or (s == best_score and pord[p] < best_ord):
-                best_cell = v
+            if best_p < 0 or s < best_score or (s == best_score and pord[p] < pord[best_p]):
+                best_p = p
                 best_score = s
-                best_ord = pord[p]
-    return best_cell
+    return best_p
 
 
 @njit(cache=True, inline="always")
@@ -227,7 +235,7 @@ def _pool_add(v: int, cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pid: 
     pid[count] = v
     pord[count] = order_of[v]
     pos[v] = count
-    ix_insert(v, cn, ix)
+    ix_insert(v, count, cn, ix)
     return count + 1
 
 
@@ -235,8 +243,8 @@ def _pool_add(v: int, cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pid: 
 def _pool_remove(v: int, x: np.ndarray, pid: np.ndarray, pord: np.ndarray, pos: np.ndarray,
                  count: int, lohi: np.ndarray, dirty: np.ndarray, ix: tuple) -> int:
     """Remove cell ``v`` from the pool (the last member fills its place); returns the new count."""
-    ix_remove(v, ix)
     p = pos[v]
+    ix_remove(p, ix)
     for c in range(NCRIT):
         if not dirty[c]:
             val = x[c, p]
@@ -256,5 +264,6 @@ def _pool_remove(v: int, x: np.ndarray, pid: np.ndarray, pord: np.ndarray, pos: 
         pid[p] = w
         pord[p] = pord[last]
         pos[w] = p
+        ix_move(last, p, ix)
     pos[v] = -1
     return last

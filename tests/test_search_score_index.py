@@ -17,9 +17,10 @@ from planner.plan import prepare
 from planner.po_flat import FlatSearch
 from planner.po_flat_index import BUILDS, CRIT, LEAVES, LO, NBUCKETS, VALID, R
 
-#: Options that build the index on any pool of two or more (the planner's wait for 384 members).
-EAGER = ({"min_count": 2, "quiet": 0, "per_bucket": 1}, {"min_count": 3, "quiet": 1, "per_bucket": 2},
-         {"min_count": 2, "quiet": 0, "per_bucket": 5})
+#: Options that build the index on any pool of two or more (the planner's wait for 384 members),
+#: rebuilt at any move of the ranges or used with keys far off (a large error bound to carry).
+EAGER = ({"min_count": 2, "drift": 0.0, "per_bucket": 1}, {"min_count": 3, "drift": 1e-3, "per_bucket": 2},
+         {"min_count": 2, "drift": 0.7, "per_bucket": 5}, {"min_count": 2, "drift": 3.0, "per_bucket": 1})
 
 
 def check_index(ol: FlatOpenList) -> None:
@@ -33,16 +34,17 @@ def check_index(ol: FlatOpenList) -> None:
     for k in range(nb):
         st_, cnt = int(bk[0, k]), int(bk[1, k])
         assert 0 <= cnt <= bk[2, k]
-        keys = hf[0, st_:st_ + cnt]
+        keys = hf[st_:st_ + cnt, 0]
         assert all(keys[(i - 1) // 2] <= keys[i] for i in range(1, cnt))
         assert bf[1, leaves + k] == (keys[0] if cnt else np.inf)
-        assert cnt == 0 or bf[0, leaves + k] <= hf[1, st_:st_ + cnt].min()
+        assert cnt == 0 or bf[0, leaves + k] <= hf[st_:st_ + cnt, 1].min()
         for s in range(st_, st_ + cnt):
-            v = int(hn[0, s])
+            p = int(hn[0, s])
+            v = int(ol.pid[p])
             cells.append(v)
-            assert hn[1, v] == s and hn[2, v] == k and hf[1, s] == ol.cn[v, b]
+            assert hn[1, p] == s and hn[2, p] == k and hf[s, 1] == ol.cn[v, b]
             want = sum((ol.cn[v, c] - ixf[LO + c]) * ixf[R + c] for c in range(4) if c != b)
-            assert hf[0, s] == pytest.approx(want, abs=1e-12)
+            assert hf[s, 0] == pytest.approx(want, abs=1e-12)
     assert sorted(cells) == sorted(ol.pool())
     for i in range(1, leaves):
         assert bf[0, i] == min(bf[0, 2 * i], bf[0, 2 * i + 1]) and bf[1, i] == min(bf[1, 2 * i], bf[1, 2 * i + 1])
@@ -74,7 +76,7 @@ def test_the_index_serves_long_stable_pools() -> None:
     the index is built, stays valid through entries and removals, and chooses as from scratch."""
     rng = np.random.default_rng(5)
     n = 600
-    ol = FlatOpenList(n, MODE_NORM, min_count=50, quiet=4, per_bucket=3)
+    ol = FlatOpenList(n, MODE_NORM, min_count=50, per_bucket=3)
     for cell in (0, 1):  # fixed ends for g, h and s
         ol.enter(cell, np.array([0.0, 1.0, 0.5, 0.0]) if cell == 0 else np.array([1.0, 0.0, 0.5, 1.0]), cell)
     order = 2
