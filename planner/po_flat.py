@@ -1,13 +1,15 @@
 """The flat kernel of ``astar-norm`` / ``astar-po`` / ``astar-po-matlab``: the selection pool (the
-open list, or its Pareto front) held as dense criterion columns and scanned with vector instructions.
+open list, or its Pareto front) held as dense criterion columns and scanned with vector instructions,
+and, once the pool is large, a score index over it (:mod:`planner.po_flat_index`).
 
-The searches' open lists are short compared with the grid (about 100 cells on ``mars``; 650 in the
-first 100 000 expansions of the 1000x1000 goal map of ``benchmarks/bench_scale.py``, up to about
-10 000 later; the front holds 60-80 % of them), and their normalised sums are nearly level (on that
-map, bounding boxes of 32 or 128 members sorted by entry, cell, ``g`` or ``g + h`` rule out 0-14 %
-of the members after six million expansions, ``benchmarks/pool_bounds.py``; a heap of linear keys,
-tried, had to be rebuilt too often as the ranges moved), so a scan of a few contiguous columns beats an
-index over them. Every choice is the one of recomputing the front and the normalisation from
+The searches' open lists are short on small maps (about 100 cells on ``mars``) and grow to
+thousands on large ones (650 in the first 100 000 expansions of the 1000x1000 goal map of
+``benchmarks/bench_scale.py``, 2,500-11,500 later; the front holds 60-80 % of them). Their
+normalised sums are nearly level (bounding boxes of members sorted by entry, cell, ``g`` or
+``g + h`` rule out 0-14 % of them, ``benchmarks/pool_bounds.py``), but with the ranges of all criteria
+but one nearly fixed, buckets of that criterion with heaps of the weighted rest rule out all but a
+few dozen (:mod:`planner.po_flat_index`), so small pools are scanned and large ones searched.
+Every choice is the one of recomputing the front and the normalisation from
 scratch (:func:`planner.po_reference.select`):
 
 * **Pool** (:func:`_pool_add`, :func:`_pool_remove`): the members' criteria ``(g, h, e, s)`` in four
@@ -16,7 +18,9 @@ scratch (:func:`planner.po_reference.select`):
   removal moves the last member into the hole. The range ``[lo, hi]`` of each column, and how
   many members attain each end, are updated on entry and removal; the column is rescanned (one
   vector pass) only when the last member at an end leaves.
-* **Selection** (:func:`_select`): one vector pass computes every member's normalised sum with
+* **Selection** (:func:`_select`): from 384 members on, the score index's branch and bound hands
+  over the few members that can be within ``1e-8`` of the smallest sum, scored afresh as below.
+  Otherwise one vector pass computes every member's normalised sum with
   multiplications by ``1 / span`` instead of divisions (exact to about ``1e-14``; a span too small
   to invert, below 2^-1024, falls back to exact scores for every member), a second the
   smallest key (the score's bits, whose order is the order of non-negative doubles, with the
@@ -33,10 +37,12 @@ scratch (:func:`planner.po_reference.select`):
   order of their criteria (a cell never dominates one before it), against the front; none of them
   can dominate a front cell (it would be dominated by the leaving cell, so would that front cell).
 
-Cost per expansion (``m`` open cells, ``F`` front cells): ``astar-norm`` ``O(m)`` vector work
-(about 0.5 ns per member on this machine); the front rules ``O(F)`` for the selection and ``O(F)``
-per entering successor. The slice runs without numba's reference counting (see :func:`flat_slice`).
-Memory: about 90 bytes per grid cell, allocated lazily (``np.empty``).
+Cost per expansion (``m`` open cells, ``F`` front cells): the selection ``O(m)`` vector work (about
+0.5 ns per member on this machine) below 384 members, above it the index's logarithmic updates and
+the nodes its branch and bound visits (about 40 tree and 35 heap nodes on the goal map); the front
+rules ``O(F)`` per entering successor. The slice runs without numba's reference counting (see
+:func:`flat_slice`).
+Memory: about 150 bytes per grid cell (56 of them the index's), allocated lazily (``np.empty``).
 """
 
 from __future__ import annotations
