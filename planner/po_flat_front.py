@@ -1,5 +1,22 @@
 """The Pareto front of the flat kernel's open list (:mod:`planner.po_flat`): one vector pass of sign
-tests per dominance query, and the lists of the open cells each front cell dominates."""
+tests per dominance query, and the lists of the open cells each front cell dominates.
+
+Which dominator an off-front cell is listed under changes no choice of the search (the front is
+the open list's non-dominated set whatever the lists hold), only how often cells are re-checked;
+the passes take the first one (:func:`_probe`). Measured on ``mars`` (``benchmarks/bench_astar_po.py``;
+about 1.2 entries, 1.0 re-checks and 0.5 dominated cells removed per expansion, fronts of 60-190):
+
+* the pass runs over the pool rounded up to :data:`_PAD` members, the free slots past it set to
+  the probed vector (:func:`_scan`), so it has no scalar remainder (about 5 % of the search); a
+  re-check only asks for a dominator, and its pass tests only the largest difference
+  (:func:`_scan_up`; 0-5 %);
+* a re-checked cell is first tested against the last front member and the previous re-checked
+  cell's dominator (a third to a half of the re-checks that find one find it there), and
+  single-member tests are branch-free sign tests (:func:`_dominates_member`,
+  :func:`_dominated_member`; the scan for the cells an entering cell dominates visits 2.5-4
+  members per expansion);
+* the first dominator instead of the last: 8 % fewer re-checks at sun azimuth 70, 1 % at 250.
+"""
 
 from __future__ import annotations
 
@@ -13,7 +30,7 @@ from planner.po_flat_pool import _SAFE_FAST, NCRIT, _pool_add, _pool_remove
 def _probe(x: np.ndarray, count: int, a0: float, a1: float, a2: float, a3: float,
            down: bool) -> tuple[int, int, int]:
     """One vector pass comparing the vector ``a`` with every member: ``(w, d, top)`` with ``w`` the
-    position of a member that dominates ``a`` (the last one; -1 if none), ``d`` the number of
+    position of a member that dominates ``a`` (the first one; -1 if none), ``d`` the number of
     members ``a`` dominates and ``top`` the position of the last of them (both only with ``down``).
 
     Dominance (weakly better everywhere, strictly somewhere) from the signs of the differences
@@ -31,20 +48,99 @@ def _probe(x: np.ndarray, count: int, a0: float, a1: float, a2: float, a3: float
         d3 = x[3, i] - a3
         hi = max(max(d0, d1), max(d2, d3))
         lo = min(min(d0, d1), min(d2, d3))
-        best = max(best, (i + 1) * (np.int64(hi <= 0.0) & np.int64(lo < 0.0)))
+        best = max(best, (count - i) * (np.int64(hi <= 0.0) & np.int64(lo < 0.0)))
         if down:
             under = np.int64(lo >= 0.0) & np.int64(hi > 0.0)
             d += under
             top = max(top, (i + 1) * under)
-    return best - 1, d, top - 1
+    return count - best if best > 0 else -1, d, top - 1
+
+
+@njit(cache=True, fastmath=_SAFE_FAST, inline="always")
+def _signs(x: np.ndarray, i: int, a0: float, a1: float, a2: float, a3: float) -> tuple[float, float]:
+    """Largest and smallest difference ``x[:, i] - a`` (see :func:`_probe`), without branches."""
+    d0 = x[0, i] - a0
+    d1 = x[1, i] - a1
+    d2 = x[2, i] - a2
+    d3 = x[3, i] - a3
+    return max(max(d0, d1), max(d2, d3)), min(min(d0, d1), min(d2, d3))
+
+
+@njit(cache=True, fastmath=_SAFE_FAST, inline="always")
+def _dominated_member(x: np.ndarray, i: int, a0: float, a1: float, a2: float, a3: float) -> bool:
+    """Whether the vector ``a`` dominates member ``i`` (one branch for the caller, not eight)."""
+    hi, lo = _signs(x, i, a0, a1, a2, a3)
+    return (np.int64(lo >= 0.0) & np.int64(hi > 0.0)) != 0
+
+
+@njit(cache=True, fastmath=_SAFE_FAST, inline="always")
+def _dominates_member(x: np.ndarray, i: int, a0: float, a1: float, a2: float, a3: float) -> bool:
+    """Whether member ``i`` dominates the vector ``a``."""
+    hi, lo = _signs(x, i, a0, a1, a2, a3)
+    return (np.int64(hi <= 0.0) & np.int64(lo < 0.0)) != 0
+
+
+#: The dominance pass runs over the pool rounded up to a multiple of this (two 4-double vectors).
+_PAD = 8
 
 
 @njit(cache=True, inline="always")
-def _dominated_member(x: np.ndarray, i: int, a0: float, a1: float, a2: float, a3: float) -> bool:
-    """Whether the vector ``a`` dominates member ``i``."""
-    le = (a0 <= x[0, i]) & (a1 <= x[1, i]) & (a2 <= x[2, i]) & (a3 <= x[3, i])
-    lt = (a0 < x[0, i]) | (a1 < x[1, i]) | (a2 < x[2, i]) | (a3 < x[3, i])
-    return le & lt
+def _scan(x: np.ndarray, count: int, a0: float, a1: float, a2: float, a3: float,
+          down: bool) -> tuple[int, int, int]:
+    """:func:`_probe` over the ``count`` members without a scalar remainder: when the columns have
+    room, the :data:`_PAD` slots past the last member are set to ``a`` (an equal vector neither
+    dominates nor is dominated) and the pass runs over ``count`` rounded up to :data:`_PAD`.
+
+    The slots written are past the pool, which never reads them (:func:`_pool_add` overwrites a
+    slot when a member takes it).
+    """
+    if count + _PAD > x.shape[1]:
+        return _probe(x, count, a0, a1, a2, a3, down)
+    for k in range(count, count + _PAD):
+        x[0, k] = a0
+        x[1, k] = a1
+        x[2, k] = a2
+        x[3, k] = a3
+    return _probe(x, (count + _PAD - 1) // _PAD * _PAD, a0, a1, a2, a3, down)
+
+
+@njit(cache=True, fastmath=_SAFE_FAST, inline="always")
+def _weak_dominator(x: np.ndarray, stop: int, a0: float, a1: float, a2: float, a3: float) -> int:
+    """Position of the first member ``i < stop`` with ``x[:, i] <= a`` everywhere (-1 if none): the
+    largest difference only, one vector pass."""
+    best = np.int64(0)
+    for i in range(stop):
+        hi = max(max(x[0, i] - a0, x[1, i] - a1), max(x[2, i] - a2, x[3, i] - a3))
+        best = max(best, (stop - i) * np.int64(hi <= 0.0))
+    return stop - best if best > 0 else -1
+
+
+#: Largest magnitude of the first criterion for which :func:`_scan_up` pads (its padding
+#: ``a0 + 1 + |a0|`` and the differences to it stay finite).
+_PAD_LIMIT = 1e300
+
+
+@njit(cache=True, inline="always")
+def _scan_up(x: np.ndarray, count: int, a0: float, a1: float, a2: float, a3: float) -> int:
+    """Position of a member that dominates ``a`` (-1 if none); the first one, as :func:`_probe`.
+
+    A pass over the largest difference only (:func:`_weak_dominator`, padded as :func:`_scan`
+    but with the first criterion of the padding above ``a0``, so that it is not below ``a``
+    everywhere); the member found is tested exactly, and only if it equals ``a`` does the full
+    pass decide.
+    """
+    if count + _PAD > x.shape[1] or not abs(a0) < _PAD_LIMIT:
+        return _probe(x, count, a0, a1, a2, a3, False)[0]
+    p0 = a0 + 1.0 + abs(a0)
+    for k in range(count, count + _PAD):
+        x[0, k] = p0
+        x[1, k] = a1
+        x[2, k] = a2
+        x[3, k] = a3
+    w = _weak_dominator(x, (count + _PAD - 1) // _PAD * _PAD, a0, a1, a2, a3)
+    if w < 0 or _dominates_member(x, w, a0, a1, a2, a3):
+        return w
+    return _probe(x, count, a0, a1, a2, a3, False)[0]  # an equal member came first
 
 
 @njit(cache=True, inline="always")
@@ -72,7 +168,7 @@ def _front_enter(v: int, cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pi
     """Open cell ``v`` (criteria in ``cn[v]``) joins the front or the list of a front cell that
     dominates it; returns the new front size."""
     a0, a1, a2, a3 = cn[v, 0], cn[v, 1], cn[v, 2], cn[v, 3]
-    w, d, top = _probe(x, count, a0, a1, a2, a3, True)
+    w, d, top = _scan(x, count, a0, a1, a2, a3, True)
     if w >= 0:
         _link_after(nxt, prv, n + pid[w], v)
         pos[v] = -1
@@ -133,13 +229,20 @@ def _front_leave(v: int, cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pi
             tmp[j + 1] = tmp[j]
             j -= 1
         tmp[j + 1] = z
+    wl = -1  # the previous cell's dominator: positions do not move while cells only join
     for i in range(nc):
         z = tmp[i]
         a0, a1, a2, a3 = cn[z, 0], cn[z, 1], cn[z, 2], cn[z, 3]
-        w = _probe(x, count, a0, a1, a2, a3, False)[0]
+        if count > 0 and _dominates_member(x, count - 1, a0, a1, a2, a3):  # often a cell just joined
+            w = count - 1
+        elif wl >= 0 and _dominates_member(x, wl, a0, a1, a2, a3):
+            w = wl
+        else:
+            w = _scan_up(x, count, a0, a1, a2, a3)
         if w >= 0:
             _link_after(nxt, prv, n + pid[w], z)
             pos[z] = -1
+            wl = w
         else:
             zh = n + z
             nxt[zh] = zh

@@ -24,7 +24,16 @@ from planner.astar_po import (
 from planner.errors import InputError
 from planner.grid import neighbour_table, step_lengths_m
 from planner.plan import plan, prepare
-from planner.po_flat_front import _front_enter, _front_leave, _probe
+from planner.po_flat_front import (
+    _PAD,
+    _dominated_member,
+    _dominates_member,
+    _front_enter,
+    _front_leave,
+    _probe,
+    _scan,
+    _scan_up,
+)
 from planner.po_flat_pool import NCRIT, _pool_add, _pool_remove, _select
 
 
@@ -116,8 +125,29 @@ def test_probe_is_dominance() -> None:
         w, d, top = _probe(x, 200, *a, True)
         dom = [bool((x[:, i] <= a).all() and (x[:, i] < a).any()) for i in range(200)]
         sub = [bool((a <= x[:, i]).all() and (a < x[:, i]).any()) for i in range(200)]
-        assert w == (max(i for i in range(200) if dom[i]) if any(dom) else -1)
+        assert w == (min(i for i in range(200) if dom[i]) if any(dom) else -1)
         assert d == sum(sub) and top == (max(i for i in range(200) if sub[i]) if any(sub) else -1)
+        for i in range(200):
+            assert _dominates_member(x, i, *a) == dom[i] and _dominated_member(x, i, *a) == sub[i]
+
+
+@pytest.mark.parametrize("width", [1, 7, 8, 9, 30, 64])
+def test_padded_scan_is_the_probe(width: int) -> None:
+    """The pass over the pool rounded up to _PAD (free slots set to the probed vector) answers as
+    the plain pass, for every pool size up to the columns' width (no room: the plain pass), and
+    leaves the members alone."""
+    rng = np.random.default_rng(width)
+    for count in range(width + 1):
+        x = np.round(rng.random((NCRIT, width)) * 3) / 3
+        members = x[:, :count].copy()
+        for a in np.round(rng.random((20, NCRIT)) * 3) / 3:
+            assert _scan(x, count, *a, True) == _probe(x, count, *a, True)
+            assert _scan(x, count, *a, False)[0] == _probe(x, count, *a, False)[0]
+            if count + _PAD <= width:
+                assert (x[:, count : count + _PAD] == a[:, None]).all()
+            for b in (a, x[:, rng.integers(count)] if count else a, -a * 1e300, a * 1e301):
+                assert _scan_up(x, count, *b) == _probe(x, count, *b, False)[0]  # equal members, huge a0
+        assert np.array_equal(x[:, :count], members)
 
 
 @pytest.mark.parametrize("seed", range(8))
