@@ -4,14 +4,15 @@ tests per dominance query, and the lists of the open cells each front cell domin
 Which dominator an off-front cell is listed under changes no choice of the search (the front is
 the open list's non-dominated set whatever the lists hold), only how often cells are re-checked;
 the passes take the first one (:func:`_probe`). Measured on ``mars`` (``benchmarks/bench_astar_po.py``;
-about 1.2 entries, 1.0 re-checks and 0.5 dominated cells removed per expansion, fronts of 60-190):
+about 1.2 entries, 0.9-1.0 re-checks and 0.5 dominated cells removed per expansion, fronts of
+60-190 members):
 
 * the pass runs over the pool rounded up to :data:`_PAD` members, the free slots past it set to
   the probed vector (:func:`_scan`), so it has no scalar remainder (about 5 % of the search); a
   re-check only asks for a dominator, and its pass tests only the largest difference
   (:func:`_scan_up`; 0-5 %);
 * a re-checked cell is first tested against the last front member and the previous re-checked
-  cell's dominator (a third to a half of the re-checks that find one find it there), and
+  cell's dominator (32 % of the re-checks end there at azimuth 70, 18 % at 250), and
   single-member tests are branch-free sign tests (:func:`_dominates_member`,
   :func:`_dominated_member`; the scan for the cells an entering cell dominates visits 2.5-4
   members per expansion);
