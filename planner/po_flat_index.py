@@ -33,9 +33,9 @@ Arrays (``ix`` is the tuple ``(hf, hn, bk, bf, ixi, ixf, work)``; ``n`` slots, `
   slots, packed at a build with room for half as many again; a full bucket moves to the end of the
   slots in use with twice the room, and when none is left the index is rebuilt); the last row is
   the search stack of :func:`ix_candidates`;
-* ``bf`` (3, 2B) float: a complete binary tree over the buckets (leaves from ``ixi[LEAVES]``): at a
+* ``bf`` (2B, 2) float: a complete binary tree over the buckets (leaves from ``ixi[LEAVES]``): at a
   leaf, the smallest ``x_b`` the bucket held since the build and its heap's root key (``inf`` when
-  empty); at a node, the minima of its children's; the last row is scratch for :func:`ix_candidates`;
+  empty); at a node, the minima of its children's (a node's pair, and two siblings, share a line);
 * ``ixi``, ``ixf``: the scalars below; ``work`` (2, n) int: the search stack and the candidates.
 """
 
@@ -55,7 +55,7 @@ MARGIN = 0.5
 #: Pool size from which the index is built.
 MIN_COUNT = 384
 #: Largest spread of the keys' error (see :func:`ix_ready`) before a rebuild, in units of the sum.
-DRIFT = 2e-3
+DRIFT = 2e-4
 #: Decay of the per-criterion rate of range changes that picks the bucketed criterion at a build.
 DECAY = 0.95
 #: ``ixi`` slots: validity, the bucketed criterion, buckets in use, the pool size above, members
@@ -64,9 +64,10 @@ VALID, CRIT, NBUCKETS, MINCOUNT, PERBUCKET, BUILDS, LEAVES, USED = 0, 1, 2, 3, 4
 IXI_LEN = 8
 #: ``ixf`` slots: the ranges and inverse spans the keys were made with, the bucket origin and
 #: inverse width, the ranges at the previous selection, the rates of change, the keys' error
-#: bounds at this selection, the drift allowed.
-LO, HI, R, ORIGIN, INVW, PLO, PHI, RATE, SHIFT_LO, SHIFT_HI, DRIFTV = 0, 4, 8, 12, 13, 14, 18, 22, 26, 27, 28
-IXF_LEN = 29
+#: bounds at this selection, the drift allowed, then the bounds of the nodes :func:`ix_candidates`
+#: puts aside (at most two per level of the tree).
+LO, HI, R, ORIGIN, INVW, PLO, PHI, RATE, SHIFT_LO, SHIFT_HI, DRIFTV, STACK = 0, 4, 8, 12, 13, 14, 18, 22, 26, 27, 28, 29
+IXF_LEN = STACK + 64
 
 
 def new_index(n: int, min_count: int = MIN_COUNT, drift: float = DRIFT, per_bucket: int = PER_BUCKET) -> tuple:
@@ -87,13 +88,13 @@ def new_index(n: int, min_count: int = MIN_COUNT, drift: float = DRIFT, per_buck
     ixf[PLO:RATE] = np.nan  # no previous selection: every range counts as just moved
     ixf[DRIFTV] = max(float(drift), 0.0)
     return (np.empty((n, 2)), np.empty((3, n), np.int64), np.zeros((4, MAX_BUCKETS), np.int64),
-            np.zeros((3, 2 * MAX_BUCKETS)), ixi, ixf, np.empty((2, n), np.int64))
+            np.zeros((2 * MAX_BUCKETS, 2)), ixi, ixf, np.empty((2, n), np.int64))
 
 
 @njit(cache=True, inline="always")
 def _bound(bf: np.ndarray, i: int, lo_b: float, r_b: float) -> float:
     """Lower bound of the sums under tree node ``i`` (``nan`` or ``inf`` when it holds no member)."""
-    return bf[1, i] + (max(bf[0, i], lo_b) - lo_b) * r_b
+    return bf[i, 1] + (max(bf[i, 0], lo_b) - lo_b) * r_b
 
 
 @njit(cache=True, inline="always")
@@ -101,12 +102,12 @@ def _tree_up(bf: np.ndarray, i: int) -> None:
     """Recompute the minima on the path from leaf ``i``'s parent to the root."""
     i >>= 1
     while i >= 1:
-        e = min(bf[0, 2 * i], bf[0, 2 * i + 1])
-        a = min(bf[1, 2 * i], bf[1, 2 * i + 1])
-        if e == bf[0, i] and a == bf[1, i]:
+        e = min(bf[2 * i, 0], bf[2 * i + 1, 0])
+        a = min(bf[2 * i, 1], bf[2 * i + 1, 1])
+        if e == bf[i, 0] and a == bf[i, 1]:
             break  # an unchanged node leaves its ancestors unchanged
-        bf[0, i] = e
-        bf[1, i] = a
+        bf[i, 0] = e
+        bf[i, 1] = a
         i >>= 1
 
 
@@ -208,10 +209,10 @@ def ix_insert(v: int, p: int, cn: np.ndarray, ix: tuple) -> None:
     hn[1, p] = s
     hn[2, p] = k
     bk[1, k] = cnt + 1
-    if _sift_up(hf, hn, st, cnt) == 0 or xb < bf[0, ixi[LEAVES] + k]:
+    if _sift_up(hf, hn, st, cnt) == 0 or xb < bf[ixi[LEAVES] + k, 0]:
         leaf = ixi[LEAVES] + k
-        bf[0, leaf] = min(bf[0, leaf], xb)
-        bf[1, leaf] = hf[st, 0]
+        bf[leaf, 0] = min(bf[leaf, 0], xb)
+        bf[leaf, 1] = hf[st, 0]
         _tree_up(bf, leaf)
 
 
@@ -232,8 +233,8 @@ def ix_remove(v: int, ix: tuple) -> None:
             _sift_down(hf, hn, st, cnt, i)
     root = hf[st, 0] if cnt > 0 else np.inf
     leaf = ixi[LEAVES] + k
-    if root != bf[1, leaf]:
-        bf[1, leaf] = root
+    if root != bf[leaf, 1]:
+        bf[leaf, 1] = root
         _tree_up(bf, leaf)
 
 
@@ -272,8 +273,8 @@ def ix_build(x: np.ndarray, count: int, lohi: np.ndarray, r0: float, r1: float, 
         leaves *= 2
     ixi[LEAVES] = leaves
     for i in range(2 * leaves):
-        bf[0, i] = np.inf
-        bf[1, i] = np.inf
+        bf[i, 0] = np.inf
+        bf[i, 1] = np.inf
     for k in range(nb):
         bk[1, k] = 0
     for i in range(count):
@@ -302,16 +303,16 @@ def ix_build(x: np.ndarray, count: int, lohi: np.ndarray, r0: float, r1: float, 
         hf[s, 1] = x[b, i]
         hn[0, s] = i
         hn[1, i] = s
-        bf[0, leaves + k] = min(bf[0, leaves + k], x[b, i])
+        bf[leaves + k, 0] = min(bf[leaves + k, 0], x[b, i])
     for k in range(nb):  # Floyd's heap construction per bucket
         cnt = bk[1, k]
         for i in range((cnt >> 1) - 1, -1, -1):
             _sift_down(hf, hn, bk[0, k], cnt, i)
         if cnt > 0:
-            bf[1, leaves + k] = hf[bk[0, k], 0]
+            bf[leaves + k, 1] = hf[bk[0, k], 0]
     for i in range(leaves - 1, 0, -1):
-        bf[0, i] = min(bf[0, 2 * i], bf[0, 2 * i + 1])
-        bf[1, i] = min(bf[1, 2 * i], bf[1, 2 * i + 1])
+        bf[i, 0] = min(bf[2 * i, 0], bf[2 * i + 1, 0])
+        bf[i, 1] = min(bf[2 * i, 1], bf[2 * i + 1, 1])
     ixi[VALID] = 1
     ixi[BUILDS] += 1
 
@@ -328,7 +329,7 @@ def ix_range(b: int, lohi: np.ndarray, ix: tuple) -> None:
         return
     i = 1
     while i < leaves:
-        i = 2 * i if bf[1, 2 * i] < np.inf else 2 * i + 1
+        i = 2 * i if bf[2 * i, 1] < np.inf else 2 * i + 1
     k = i - leaves
     lo = np.inf
     nlo = 0.0
@@ -341,7 +342,7 @@ def ix_range(b: int, lohi: np.ndarray, ix: tuple) -> None:
             nlo += 1.0
     i = 1
     while i < leaves:
-        i = 2 * i + 1 if bf[1, 2 * i + 1] < np.inf else 2 * i
+        i = 2 * i + 1 if bf[2 * i + 1, 1] < np.inf else 2 * i
     k = i - leaves
     hi = -np.inf
     nhi = 0.0
@@ -371,7 +372,7 @@ def _explore(k: int, lo_b: float, r_b: float, slack: float, best: float, ncand: 
         return ncand, best
     shift_lo, shift_hi = ixf[SHIFT_LO], ixf[SHIFT_HI]
     leaf = ixi[LEAVES] + k
-    edge = (max(bf[0, leaf], lo_b) - lo_b) * r_b + shift_lo
+    edge = (max(bf[leaf, 0], lo_b) - lo_b) * r_b + shift_lo
     top = 0
     work[0, 0] = 0
     while top >= 0:
@@ -403,13 +404,13 @@ def ix_candidates(lo_b: float, r_b: float, slack: float, ix: tuple, buf: np.ndar
     smallest upper bound of a sum)``; the candidates' slots are in ``work[1]`` and the lower bounds
     of their sums in ``buf``: every member whose sum is within ``slack`` of the smallest is among
     them (the caller re-scores them)."""
-    _, _, bk, bf, ixi, _, _ = ix
+    _, _, bk, bf, ixi, ixf, _ = ix
     leaves = ixi[LEAVES]
-    stack = bk[3]  # nodes put aside, and their bounds in bf[2]
+    stack = bk[3]  # nodes put aside, and their bounds in ixf[STACK:]
     best = np.inf
     ncand = 0
     top = -1
-    shift_lo = ix[5][SHIFT_LO]
+    shift_lo = ixf[SHIFT_LO]
     i = 1
     bi = _bound(bf, 1, lo_b, r_b) + shift_lo
     while True:
@@ -424,12 +425,12 @@ def ix_candidates(lo_b: float, r_b: float, slack: float, ix: tuple, buf: np.ndar
                 if bc <= best + slack:
                     top += 1
                     stack[top] = c
-                    bf[2, top] = bc
+                    ixf[STACK + top] = bc
                 i, bi = a, ba
                 continue
         if top < 0:
             break
-        i, bi = stack[top], bf[2, top]
+        i, bi = stack[top], ixf[STACK + top]
         top -= 1
     return ncand, best
 

@@ -36,8 +36,8 @@ def check_index(ol: FlatOpenList) -> None:
         assert 0 <= cnt <= bk[2, k]
         keys = hf[st_:st_ + cnt, 0]
         assert all(keys[(i - 1) // 2] <= keys[i] for i in range(1, cnt))
-        assert bf[1, leaves + k] == (keys[0] if cnt else np.inf)
-        assert cnt == 0 or bf[0, leaves + k] <= hf[st_:st_ + cnt, 1].min()
+        assert bf[leaves + k, 1] == (keys[0] if cnt else np.inf)
+        assert cnt == 0 or bf[leaves + k, 0] <= hf[st_:st_ + cnt, 1].min()
         for s in range(st_, st_ + cnt):
             p = int(hn[0, s])
             v = int(ol.pid[p])
@@ -47,7 +47,7 @@ def check_index(ol: FlatOpenList) -> None:
             assert hf[s, 0] == pytest.approx(want, abs=1e-12)
     assert sorted(cells) == sorted(ol.pool())
     for i in range(1, leaves):
-        assert bf[0, i] == min(bf[0, 2 * i], bf[0, 2 * i + 1]) and bf[1, i] == min(bf[1, 2 * i], bf[1, 2 * i + 1])
+        assert bf[i, 0] == min(bf[2 * i, 0], bf[2 * i + 1, 0]) and bf[i, 1] == min(bf[2 * i, 1], bf[2 * i + 1, 1])
 
 
 @settings(max_examples=300, deadline=None)
