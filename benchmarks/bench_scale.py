@@ -30,7 +30,7 @@ Also on the goal map: the time per expansion of ``astar-norm`` / ``astar-po`` ov
 ``--goal-expansions`` expansions (open list still small), against ``astar``'s.
 
 Run: ``python -m benchmarks.bench_scale [--big] [--sizes 100 250] [--out logs/scale.png] [--no-goals |
---goals-only] [--time-limit S]``.
+--goals-only] [--goal-algorithms astar-norm] [--time-limit S]``.
 """
 
 from __future__ import annotations
@@ -136,6 +136,8 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=Path("logs/bench_scale.png"))
     ap.add_argument("--no-goals", action="store_true", help="skip the goal runs")
     ap.add_argument("--goals-only", action="store_true", help="only the goal runs (no size table or figure)")
+    ap.add_argument("--goal-algorithms", nargs="+", default=["astar-norm", "astar-po"],
+                    choices=["astar-norm", "astar-po"], help="the paper's rules timed on the goal map")
     ap.add_argument("--goal-expansions", type=int, default=100_000,
                     help="also time the first N expansions of astar-norm / astar-po on the goal map")
     ap.add_argument("--repeat", type=int, default=5, help="best of N for the mars po/norm ratio")
@@ -182,9 +184,9 @@ def main() -> None:
         return
     print("\ngoals")
     gp = prepare(goal_map(1000), corner_cutting=False)
-    goal = {a: measure(gp, a, args.time_limit) for a in ("astar", "astar-norm", "astar-po")}
+    goal = {a: measure(gp, a, args.time_limit) for a in ["astar", *args.goal_algorithms]}
     base = goal["astar"]["time_s"] / goal["astar"]["expansions"]
-    for a in ("astar", "astar-norm", "astar-po"):
+    for a in goal:
         r = goal[a]
         per = r["time_s"] / r["expansions"]
         print(f"  1000x1000 goal map {a:>10}: {r['outcome']}, {r['expansions']} expansions, {r['time_s']:.2f} s, "
@@ -192,6 +194,8 @@ def main() -> None:
                   "" if a == "astar" else f"  -> {'met' if r['outcome'] == 'found' and per / base <= 3 else 'NOT met'}"
                   " (finish, <= 3x)"))
     for a, mode in (("astar-norm", MODE_NORM), ("astar-po", MODE_PO)):
+        if a not in args.goal_algorithms:
+            continue
         per = first_expansions(gp, mode, args.goal_expansions)
         print(f"  1000x1000 goal map {a:>10}: first {args.goal_expansions} expansions {per * 1e9:.0f} ns/expansion, "
               f"{per / base:.2f}x astar's")

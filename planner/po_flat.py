@@ -18,7 +18,7 @@ scratch (:func:`planner.po_reference.select`):
   removal moves the last member into the hole. The range ``[lo, hi]`` of each column, and how
   many members attain each end, are updated on entry and removal; the column is rescanned (one
   vector pass) only when the last member at an end leaves.
-* **Selection** (:func:`_select`): from 384 members on, the score index's branch and bound hands
+* **Selection** (:func:`_select`): from 1,024 members on, the score index's branch and bound hands
   over the few members that can be within ``1e-8`` of the smallest sum, scored afresh as below.
   Otherwise one vector pass computes every member's normalised sum with
   multiplications by ``1 / span`` instead of divisions (exact to about ``1e-14``; a span too small
@@ -38,7 +38,7 @@ scratch (:func:`planner.po_reference.select`):
   can dominate a front cell (it would be dominated by the leaving cell, so would that front cell).
 
 Cost per expansion (``m`` open cells, ``F`` front cells): the selection ``O(m)`` vector work (about
-0.5 ns per member on this machine) below 384 members, above it the index's logarithmic updates and
+0.5 ns per member on this machine) below 1,024 members, above it the index's logarithmic updates and
 the nodes its branch and bound visits (about 40 tree and 35 heap nodes on the goal map); the front
 rules ``O(F)`` per entering successor. The slice runs without numba's reference counting (see
 :func:`flat_slice`).

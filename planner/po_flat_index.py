@@ -12,9 +12,10 @@ each criterion over its range: :func:`ix_ready`). The index keeps the members in
 ``x_b`` (equal widths over ``x_b``'s range when built, widened by :data:`MARGIN`), each bucket a
 min-heap on ``A``, and a complete binary tree over the buckets of the smallest key and the
 smallest ``x_b`` under each node: a lower bound of every sum beneath. A branch and bound down the
-tree (the better child first) and into the heaps visits only the nodes whose sum can be within
-the slack of the smallest, and hands them to :func:`planner.po_flat_pool._select`, which scores
-them afresh and exactly as the vector pass would: the same choice, bit for bit.
+tree (the better child first) and into the heaps (:mod:`planner.po_flat_index_query`) visits
+only the nodes whose sum can be within the slack of the smallest, and hands them to
+:func:`planner.po_flat_pool._select`, which scores them afresh and exactly as the vector pass
+would: the same choice, bit for bit.
 
 The index is built once the pool holds :data:`MIN_COUNT` members, and rebuilt when the keys'
 error spread passes :data:`DRIFT`, a bucket at either end crowds (``x_b``'s range moved past the
@@ -32,7 +33,7 @@ Arrays (``ix`` is the tuple ``(hf, hn, bk, bf, ixi, ixf, work)``; ``n`` slots, `
 * ``bk`` (4, B) int: per bucket, first slot, members, capacity (buckets are contiguous runs of
   slots, packed at a build with room for half as many again; a full bucket moves to the end of the
   slots in use with twice the room, and when none is left the index is rebuilt); the last row is
-  the search stack of :func:`ix_candidates`;
+  the search stack of :func:`planner.po_flat_index_query.ix_candidates`;
 * ``bf`` (2B, 2) float: a complete binary tree over the buckets (leaves from ``ixi[LEAVES]``): at a
   leaf, the smallest ``x_b`` the bucket held since the build and its heap's root key (``inf`` when
   empty); at a node, the minima of its children's (a node's pair, and two siblings, share a line);
@@ -53,7 +54,7 @@ PER_BUCKET = 4
 #: (the range drifts: values beyond go to the end buckets, whose crowding triggers a rebuild).
 MARGIN = 0.5
 #: Pool size from which the index is built.
-MIN_COUNT = 384
+MIN_COUNT = 1024
 #: Largest spread of the keys' error (see :func:`ix_ready`) before a rebuild, in units of the sum.
 DRIFT = 2e-4
 #: Decay of the per-criterion rate of range changes that picks the bucketed criterion at a build.
@@ -64,8 +65,8 @@ VALID, CRIT, NBUCKETS, MINCOUNT, PERBUCKET, BUILDS, LEAVES, USED = 0, 1, 2, 3, 4
 IXI_LEN = 8
 #: ``ixf`` slots: the ranges and inverse spans the keys were made with, the bucket origin and
 #: inverse width, the ranges at the previous selection, the rates of change, the keys' error
-#: bounds at this selection, the drift allowed, then the bounds of the nodes :func:`ix_candidates`
-#: puts aside (at most two per level of the tree).
+#: bounds at this selection, the drift allowed, then the bounds of the nodes the branch and bound
+#: (:func:`planner.po_flat_index_query.ix_candidates`) puts aside (at most one per tree level).
 LO, HI, R, ORIGIN, INVW, PLO, PHI, RATE, SHIFT_LO, SHIFT_HI, DRIFTV, STACK = 0, 4, 8, 12, 13, 14, 18, 22, 26, 27, 28, 29
 IXF_LEN = STACK + 64
 
@@ -318,124 +319,6 @@ def ix_build(x: np.ndarray, count: int, lohi: np.ndarray, r0: float, r1: float, 
 
 
 @njit(cache=True, inline="always")
-def ix_range(b: int, lohi: np.ndarray, ix: tuple) -> None:
-    """Exact min and max of criterion ``b`` over the members, and how many attain each, into
-    ``lohi[:, b]``, from the lowest and the highest non-empty buckets only (bucketing is monotone in
-    ``x_b``, so they hold the extremes; the tree finds them: a node holds members when its root
-    key is finite)."""
-    hf, _, bk, bf, ixi, _, _ = ix
-    leaves = ixi[LEAVES]
-    if not bf[1, 1] < np.inf:
-        return
-    i = 1
-    while i < leaves:
-        i = 2 * i if bf[2 * i, 1] < np.inf else 2 * i + 1
-    k = i - leaves
-    lo = np.inf
-    nlo = 0.0
-    for s in range(bk[0, k], bk[0, k] + bk[1, k]):
-        v = hf[s, 1]
-        if v < lo:
-            lo = v
-            nlo = 1.0
-        elif v == lo:
-            nlo += 1.0
-    i = 1
-    while i < leaves:
-        i = 2 * i + 1 if bf[2 * i + 1, 1] < np.inf else 2 * i
-    k = i - leaves
-    hi = -np.inf
-    nhi = 0.0
-    for s in range(bk[0, k], bk[0, k] + bk[1, k]):
-        v = hf[s, 1]
-        if v > hi:
-            hi = v
-            nhi = 1.0
-        elif v == hi:
-            nhi += 1.0
-    lohi[0, b] = lo
-    lohi[1, b] = hi
-    lohi[2, b] = nlo
-    lohi[3, b] = nhi
-
-
-@njit(cache=True, inline="always")
-def _explore(k: int, lo_b: float, r_b: float, slack: float, best: float, ncand: int, ix: tuple,
-             buf: np.ndarray) -> tuple[int, float]:
-    """Visit bucket ``k``'s heap nodes whose sum can be within ``slack`` of the best so far (the
-    smallest upper bound of a sum seen); append the slots of those that can to ``work[1]`` and
-    the lower bounds of their sums to ``buf``."""
-    hf, _, bk, bf, ixi, ixf, work = ix
-    st = bk[0, k]
-    cnt = bk[1, k]
-    if cnt == 0:
-        return ncand, best
-    shift_lo, shift_hi = ixf[SHIFT_LO], ixf[SHIFT_HI]
-    leaf = ixi[LEAVES] + k
-    edge = (max(bf[leaf, 0], lo_b) - lo_b) * r_b + shift_lo
-    top = 0
-    work[0, 0] = 0
-    while top >= 0:
-        i = work[0, top]
-        top -= 1
-        s = st + i
-        if hf[s, 0] + edge > best + slack:
-            continue
-        sc = hf[s, 0] + (hf[s, 1] - lo_b) * r_b
-        if sc + shift_lo <= best + slack:
-            work[1, ncand] = s
-            buf[ncand] = sc + shift_lo
-            ncand += 1
-            best = min(best, sc + shift_hi)
-        c = 2 * i + 1
-        if c < cnt:
-            top += 1
-            work[0, top] = c
-            if c + 1 < cnt:
-                top += 1
-                work[0, top] = c + 1
-    return ncand, best
-
-
-@njit(cache=True, inline="always")
-def ix_candidates(lo_b: float, r_b: float, slack: float, ix: tuple, buf: np.ndarray) -> tuple[int, float]:
-    """Branch and bound over the tree of buckets (the child with the smaller bound first, nodes
-    whose lower bound exceeds the best upper bound found plus ``slack`` cut): ``(candidates,
-    smallest upper bound of a sum)``; the candidates' slots are in ``work[1]`` and the lower bounds
-    of their sums in ``buf``: every member whose sum is within ``slack`` of the smallest is among
-    them (the caller re-scores them)."""
-    _, _, bk, bf, ixi, ixf, _ = ix
-    leaves = ixi[LEAVES]
-    stack = bk[3]  # nodes put aside, and their bounds in ixf[STACK:]
-    best = np.inf
-    ncand = 0
-    top = -1
-    shift_lo = ixf[SHIFT_LO]
-    i = 1
-    bi = _bound(bf, 1, lo_b, r_b) + shift_lo
-    while True:
-        if bi <= best + slack:  # false for empty nodes too (inf or nan)
-            if i >= leaves:
-                ncand, best = _explore(i - leaves, lo_b, r_b, slack, best, ncand, ix, buf)
-            else:  # go down the child with the smaller bound, put the other aside
-                a, c = 2 * i, 2 * i + 1
-                ba, bc = _bound(bf, a, lo_b, r_b) + shift_lo, _bound(bf, c, lo_b, r_b) + shift_lo
-                if bc < ba:
-                    a, c, ba, bc = c, a, bc, ba
-                if bc <= best + slack:
-                    top += 1
-                    stack[top] = c
-                    ixf[STACK + top] = bc
-                i, bi = a, ba
-                continue
-        if top < 0:
-            break
-        i, bi = stack[top], ixf[STACK + top]
-        top -= 1
-    return ncand, best
-
-
-@njit(cache=True, inline="always")
 def ix_ready(x: np.ndarray, count: int, lohi: np.ndarray, r0: float, r1: float, r2: float,
              r3: float, ix: tuple) -> bool:
     """At a selection, with exact ranges ``lohi`` and inverse spans ``r0 .. r3``: whether the index
@@ -445,9 +328,11 @@ def ix_ready(x: np.ndarray, count: int, lohi: np.ndarray, r0: float, r1: float, 
     differs from key plus ``x_b``'s term by ``sum_{c != b} (x_c - lo_c) w_c - (x_c - lo0_c) w0_c``,
     linear in each ``x_c`` over today's ``[lo_c, hi_c]``, so between its values at the ends: their
     sums, ``SHIFT_LO`` and ``SHIFT_HI`` (widened by ``1e-12``), bound every member's error, and the
-    branch and bound uses them (:func:`ix_candidates`). A build happens when their spread exceeds
+    branch and bound uses them (:mod:`planner.po_flat_index_query`). A build happens when their spread exceeds
     the drift allowed; the bucketed criterion is then the one whose range has moved most often."""
     _, _, _, _, ixi, ixf, _ = ix
+    if ixi[VALID] == 0 and 2 * count < ixi[MINCOUNT]:
+        return False  # a small pool: not even the rates are kept (they start at half the size)
     for c in range(NCRIT):
         moved = lohi[0, c] != ixf[PLO + c] or lohi[1, c] != ixf[PHI + c]
         rate = ixf[RATE + c] * DECAY + (1.0 if moved else 0.0)

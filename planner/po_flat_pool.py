@@ -7,7 +7,8 @@ import numpy as np
 from numba import njit
 
 from planner.bits import bits_float
-from planner.po_flat_index import CRIT, VALID, ix_candidates, ix_insert, ix_move, ix_range, ix_ready, ix_remove
+from planner.po_flat_index import CRIT, VALID, ix_insert, ix_move, ix_ready, ix_remove
+from planner.po_flat_index_query import ix_candidates, ix_range
 from planner.po_reference import MODE_MATLAB
 
 #: Criteria columns of the pool (``g, h, e, s``).

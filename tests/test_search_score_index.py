@@ -17,7 +17,7 @@ from planner.plan import prepare
 from planner.po_flat import FlatSearch
 from planner.po_flat_index import BUILDS, CRIT, LEAVES, LO, NBUCKETS, VALID, R
 
-#: Options that build the index on any pool of two or more (the planner's wait for 384 members),
+#: Options that build the index on any pool of two or more (the planner's wait for 1,024 members),
 #: rebuilt at any move of the ranges or used with keys far off (a large error bound to carry).
 EAGER = ({"min_count": 2, "drift": 0.0, "per_bucket": 1}, {"min_count": 3, "drift": 1e-3, "per_bucket": 2},
          {"min_count": 2, "drift": 0.7, "per_bucket": 5}, {"min_count": 2, "drift": 3.0, "per_bucket": 1})
@@ -117,15 +117,16 @@ def test_indexed_searches_equal_the_scratch_kernel(seed: int) -> None:
 
 
 def test_index_on_a_large_search_changes_nothing_and_is_used() -> None:
-    """A 150x150 map where the open list grows past the default threshold: the planner's defaults
-    build the index, and the search is the one without it (which the tests above tie to the scratch
-    kernel), expansion for expansion."""
+    """A 150x150 map where the open list (and its front) grows past 64 members: the index is built,
+    and both searches are the ones without it (which the tests above tie to the scratch kernel),
+    expansion for expansion."""
     problem = prepare(random_scenario(150, 150, 41, 0.2), corner_cutting=False)
     h, e, s_in, solar = criteria_layers(problem)
     args = (problem.tables.succ, step_lengths_m(problem.scenario.costmap.cell_size_m), h, e, s_in, False,
             problem.start_index, problem.goal_index)
-    fast = FlatSearch(*args, MODE_NORM, min_count=64)
-    plain = FlatSearch(*args, MODE_NORM, min_count=10**9)
-    a, b = fast.run_to_end(), plain.run_to_end()
-    assert fast.ix[4][BUILDS] > 0 and plain.ix[4][BUILDS] == 0
-    assert a[1] == b[1] and np.array_equal(a[0], b[0])
+    for mode in (MODE_NORM, MODE_PO):
+        fast = FlatSearch(*args, mode, min_count=64)
+        plain = FlatSearch(*args, mode, min_count=10**9)
+        a, b = fast.run_to_end(), plain.run_to_end()
+        assert fast.ix[4][BUILDS] > 0 and plain.ix[4][BUILDS] == 0
+        assert a[1] == b[1] and np.array_equal(a[0], b[0])

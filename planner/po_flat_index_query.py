@@ -1,0 +1,128 @@
+"""Queries of the flat kernel's score index (:mod:`planner.po_flat_index`): the exact range of the
+bucketed criterion from its extreme buckets, and the branch and bound that hands the selection
+the members whose sum can be within the slack of the smallest."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from planner.po_flat_index import LEAVES, SHIFT_HI, SHIFT_LO, STACK, _bound
+
+
+@njit(cache=True, inline="always")
+def ix_range(b: int, lohi: np.ndarray, ix: tuple) -> None:
+    """Exact min and max of criterion ``b`` over the members, and how many attain each, into
+    ``lohi[:, b]``, from the lowest and the highest non-empty buckets only (bucketing is monotone in
+    ``x_b``, so they hold the extremes; the tree finds them: a node holds members when its root
+    key is finite)."""
+    hf, _, bk, bf, ixi, _, _ = ix
+    leaves = ixi[LEAVES]
+    if not bf[1, 1] < np.inf:
+        return
+    i = 1
+    while i < leaves:
+        i = 2 * i if bf[2 * i, 1] < np.inf else 2 * i + 1
+    k = i - leaves
+    lo = np.inf
+    nlo = 0.0
+    for s in range(bk[0, k], bk[0, k] + bk[1, k]):
+        v = hf[s, 1]
+        if v < lo:
+            lo = v
+            nlo = 1.0
+        elif v == lo:
+            nlo += 1.0
+    i = 1
+    while i < leaves:
+        i = 2 * i + 1 if bf[2 * i + 1, 1] < np.inf else 2 * i
+    k = i - leaves
+    hi = -np.inf
+    nhi = 0.0
+    for s in range(bk[0, k], bk[0, k] + bk[1, k]):
+        v = hf[s, 1]
+        if v > hi:
+            hi = v
+            nhi = 1.0
+        elif v == hi:
+            nhi += 1.0
+    lohi[0, b] = lo
+    lohi[1, b] = hi
+    lohi[2, b] = nlo
+    lohi[3, b] = nhi
+
+
+@njit(cache=True, inline="always")
+def _explore(k: int, lo_b: float, r_b: float, slack: float, best: float, ncand: int, ix: tuple,
+             buf: np.ndarray) -> tuple[int, float]:
+    """Visit bucket ``k``'s heap nodes whose sum can be within ``slack`` of the best so far (the
+    smallest upper bound of a sum seen); append the slots of those that can to ``work[1]`` and
+    the lower bounds of their sums to ``buf``."""
+    hf, _, bk, bf, ixi, ixf, work = ix
+    st = bk[0, k]
+    cnt = bk[1, k]
+    if cnt == 0:
+        return ncand, best
+    shift_lo, shift_hi = ixf[SHIFT_LO], ixf[SHIFT_HI]
+    leaf = ixi[LEAVES] + k
+    edge = (max(bf[leaf, 0], lo_b) - lo_b) * r_b + shift_lo
+    top = 0
+    work[0, 0] = 0
+    while top >= 0:
+        i = work[0, top]
+        top -= 1
+        s = st + i
+        if hf[s, 0] + edge > best + slack:
+            continue
+        sc = hf[s, 0] + (hf[s, 1] - lo_b) * r_b
+        if sc + shift_lo <= best + slack:
+            work[1, ncand] = s
+            buf[ncand] = sc + shift_lo
+            ncand += 1
+            best = min(best, sc + shift_hi)
+        c = 2 * i + 1
+        if c < cnt:
+            top += 1
+            work[0, top] = c
+            if c + 1 < cnt:
+                top += 1
+                work[0, top] = c + 1
+    return ncand, best
+
+
+@njit(cache=True, inline="always")
+def ix_candidates(lo_b: float, r_b: float, slack: float, ix: tuple, buf: np.ndarray) -> tuple[int, float]:
+    """Branch and bound over the tree of buckets (the child with the smaller bound first, nodes
+    whose lower bound exceeds the best upper bound found plus ``slack`` cut): ``(candidates,
+    smallest upper bound of a sum)``; the candidates' slots are in ``work[1]`` and the lower bounds
+    of their sums in ``buf``: every member whose sum is within ``slack`` of the smallest is among
+    them (the caller re-scores them)."""
+    _, _, bk, bf, ixi, ixf, _ = ix
+    leaves = ixi[LEAVES]
+    stack = bk[3]  # nodes put aside, and their bounds in ixf[STACK:]
+    best = np.inf
+    ncand = 0
+    top = -1
+    shift_lo = ixf[SHIFT_LO]
+    i = 1
+    bi = _bound(bf, 1, lo_b, r_b) + shift_lo
+    while True:
+        if bi <= best + slack:  # false for empty nodes too (inf or nan)
+            if i >= leaves:
+                ncand, best = _explore(i - leaves, lo_b, r_b, slack, best, ncand, ix, buf)
+            else:  # go down the child with the smaller bound, put the other aside
+                a, c = 2 * i, 2 * i + 1
+                ba, bc = _bound(bf, a, lo_b, r_b) + shift_lo, _bound(bf, c, lo_b, r_b) + shift_lo
+                if bc < ba:
+                    a, c, ba, bc = c, a, bc, ba
+                if bc <= best + slack:
+                    top += 1
+                    stack[top] = c
+                    ixf[STACK + top] = bc
+                i, bi = a, ba
+                continue
+        if top < 0:
+            break
+        i, bi = stack[top], ixf[STACK + top]
+        top -= 1
+    return ncand, best
