@@ -3,9 +3,17 @@
 from __future__ import annotations
 
 import os
+import signal
 
 import pytest
 from hypothesis import settings
+
+# The signal tests send SIGINT to the suite and to `rover` children. A shell that starts the suite
+# in the background without job control (`cmd &` in a script, nohup) leaves SIGINT ignored, which
+# Python and every child inherit (Python then installs no KeyboardInterrupt handler): put Python's
+# handler back, so the children start with the default disposition too.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 # CI runs the property tests on a fixed sequence of examples (same inputs every run); locally they
 # explore new examples each time.
