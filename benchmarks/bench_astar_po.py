@@ -14,8 +14,7 @@ import argparse
 from numba import njit
 
 from benchmarks.common import best_of
-from planner.astar_po import KERNELS, MODE_NORM, MODE_PO, criteria_layers, reference_kernel, search_norm, search_po
-from planner.grid import step_lengths_m
+from planner.astar_po import KERNELS, MODE_NORM, MODE_PO, kernel_inputs, reference_kernel, search_norm, search_po
 from planner.plan import prepare
 from planner.po_flat import FlatSearch, flat_slice
 from planner.scenarios import load_scenario
@@ -46,9 +45,7 @@ def main() -> None:
                 for kernel in KERNELS:
                     dt = fn(problem, kernel=kernel).time_s
                     t[a, kernel] = min(dt, t.get((a, kernel), float("inf")))
-        h, e, s_in, solar = criteria_layers(problem)
-        args_k = (problem.tables.succ, step_lengths_m(problem.scenario.costmap.cell_size_m), h, e, s_in, solar,
-                  problem.start_index, problem.goal_index)
+        args_k = kernel_inputs(problem)
         for name, mode in (("astar-norm", MODE_NORM), ("astar-po", MODE_PO)):
             reference_kernel(*args_k, mode, True)
             t[name, "reference"], _ = best_of(lambda mode=mode, a=args_k: reference_kernel(*a, mode, True),

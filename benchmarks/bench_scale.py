@@ -42,9 +42,8 @@ from pathlib import Path
 
 import numpy as np
 
-from planner.astar_po import MODE_NORM, MODE_PO, FlatSearch, criteria_layers
+from planner.astar_po import MODE_NORM, MODE_PO, FlatSearch, kernel_inputs
 from planner.errors import FrontTooLarge, SearchStopped
-from planner.grid import step_lengths_m
 from planner.plan import plan, prepare
 from planner.scenarios import from_arrays, load_scenario, mars
 
@@ -215,9 +214,7 @@ def main() -> None:
 def first_expansions(problem, mode: int, n: int) -> float:  # noqa: ANN001
     """Seconds per expansion of the planner's kernel for the paper's rule ``mode`` over the first ``n``
     expansions (the open list is still small then; it grows with the search)."""
-    h, e, s_in, solar = criteria_layers(problem)
-    args = (problem.tables.succ, step_lengths_m(problem.scenario.costmap.cell_size_m), h, e, s_in, solar,
-            problem.start_index, problem.goal_index, mode)
+    args = (*kernel_inputs(problem), mode)
     FlatSearch(*args).advance(1000)  # compiled (or loaded) outside the clock
     run = FlatSearch(*args)
     t0 = time.perf_counter()

@@ -17,8 +17,7 @@ import argparse
 import numpy as np
 
 from benchmarks.bench_scale import goal_map
-from planner.astar_po import MODE_NORM, FlatSearch, criteria_layers
-from planner.grid import step_lengths_m
+from planner.astar_po import MODE_NORM, FlatSearch, kernel_inputs
 from planner.plan import prepare
 
 
@@ -42,9 +41,7 @@ def main() -> None:
     ap.add_argument("--at", type=int, nargs="+", default=[300_000, 3_000_000, 6_000_000])
     args = ap.parse_args()
     problem = prepare(goal_map(1000), corner_cutting=False)
-    h, e, s_in, solar = criteria_layers(problem)
-    run = FlatSearch(problem.tables.succ, step_lengths_m(problem.scenario.costmap.cell_size_m), h, e, s_in, solar,
-                     problem.start_index, problem.goal_index, MODE_NORM)
+    run = FlatSearch(*kernel_inputs(problem), MODE_NORM)
     print(f"{'expansions':>11} {'open':>6} {'order':>6} {'B':>4} {'scanned':>8}")
     for target in sorted(args.at):
         run.advance(target - run.expansions)

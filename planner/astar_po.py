@@ -285,6 +285,14 @@ def criteria_layers(problem: SearchProblem) -> tuple[np.ndarray, np.ndarray, np.
     return h, e, np.ascontiguousarray(s_in), use_solar
 
 
+def kernel_inputs(problem: SearchProblem) -> tuple:
+    """The kernels' inputs for ``problem``, the rule's mode aside: ``(succ, step, h, e, s_in,
+    use_solar, start, goal)`` (:class:`planner.po_flat.FlatSearch`, :func:`reference_kernel`, ...)."""
+    h, e, s_in, use_solar = criteria_layers(problem)
+    return (problem.tables.succ, step_lengths_m(problem.scenario.costmap.cell_size_m), h, e, s_in, use_solar,
+            problem.start_index, problem.goal_index)
+
+
 #: Kernels of the paper's searches: ``flat`` (:mod:`planner.po_flat`, vector scans of the open list
 #: or its front; the default, fastest at every size measured) and ``tree`` (:class:`PaperSearch`,
 #: the spatial index with branch and bound). Both make the same choices.
@@ -297,10 +305,9 @@ def _run(problem: SearchProblem, mode: int, name: str, time_limit_s: float | Non
     if kernel not in KERNELS:
         raise InputError(f"unknown kernel {kernel!r} (choose from {', '.join(KERNELS)})")
     _warm_up()
-    h, e, s_in, use_solar = criteria_layers(problem)
-    step = step_lengths_m(problem.scenario.costmap.cell_size_m)
+    args = (*kernel_inputs(problem), mode)
+    use_solar = args[5]
     t0 = time.perf_counter()
-    args = (problem.tables.succ, step, h, e, s_in, use_solar, problem.start_index, problem.goal_index, mode)
     run = FlatSearch(*args) if kernel == "flat" else PaperSearch(*args, problem.width)
     run_in_slices(run.advance, name, time_limit_s, should_stop)
     path = run.path()
@@ -333,5 +340,5 @@ def search_po_matlab(problem: SearchProblem, time_limit_s: float | None = None,
 
 
 __all__ = ["KERNELS", "MODE_MATLAB", "MODE_NORM", "MODE_PO", "FlatSearch", "PaperSearch", "criteria_layers",
-           "flat_kernel", "paper_kernel", "pareto_front",
+           "flat_kernel", "kernel_inputs", "paper_kernel", "pareto_front",
            "reference_kernel", "search_norm", "search_po", "search_po_matlab", "select"]

@@ -39,7 +39,7 @@ scratch (:func:`planner.po_reference.select`):
 
 Cost per expansion (``m`` open cells, ``F`` front cells): the selection ``O(m)`` vector work (about
 0.5 ns per member on this machine) below 1,024 members, above it the index's logarithmic updates and
-the nodes its branch and bound visits (about 40 tree and 35 heap nodes on the goal map); the front
+the tree and heap nodes its branch and bound visits; the front
 rules ``O(F)`` per entering successor. The slice runs without numba's reference counting (see
 :func:`flat_slice`).
 Memory: about 150 bytes per grid cell (56 of them the index's), allocated lazily (``np.empty``).
@@ -85,7 +85,7 @@ def flat_slice(
         if budget <= 0:
             status = RUNNING
             break
-        q = _select(x, xbits, pid, pord, pos, count, lohi, dirty, buf, bufbits, mode, ix)
+        q = _select(x, xbits, pid, pord, count, lohi, dirty, buf, bufbits, mode, ix)
         if keep_front:
             count = _front_leave(q, cn, order_of, x, pid, pord, pos, count, lohi, dirty, nxt, prv, n, tmp, ix)
         else:

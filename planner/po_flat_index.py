@@ -4,9 +4,10 @@ criterion, each bucket a binary heap on the weighted sum of the other criteria.
 The paper's normalised sum of a member is ``sum_c (x_c - lo_c) * r_c`` with ``r_c = 1 / span_c``
 over the pool's ranges. On large maps the ranges of all criteria but one barely move (on the
 1000x1000 goal map of ``benchmarks/bench_scale.py``, only the minimum of ``e`` moves often, at
-16-45 % of the expansions; the other seven ends change at under 1 %). A member's sum then splits
-into a key ``A = sum_{c != b} (x_c - lo0_c) * w0_c``, made at entry with the ranges of the last
-build, and the term ``(x_b - lo_b) * r_b`` of the one criterion ``b``, computed with today's range.
+16-45 % of the expansions; the other seven ends at under 1 %: ``benchmarks/bench_score_index.py
+--ranges``). A member's sum then splits into a key ``A = sum_{c != b} (x_c - lo0_c) * w0_c``, made
+at entry with the ranges of the last build, and the term ``(x_b - lo_b) * r_b`` of the one
+criterion ``b``, computed with today's range.
 The keys' error against today's other ranges is bounded for all members at once (it is linear in
 each criterion over its range: :func:`ix_ready`). The index keeps the members in buckets of
 ``x_b`` (equal widths over ``x_b``'s range when built, widened by :data:`MARGIN`), each bucket a
@@ -63,11 +64,11 @@ DECAY = 0.95
 #: per bucket, builds so far, the tree's first leaf, slots in use.
 VALID, CRIT, NBUCKETS, MINCOUNT, PERBUCKET, BUILDS, LEAVES, USED = 0, 1, 2, 3, 4, 5, 6, 7
 IXI_LEN = 8
-#: ``ixf`` slots: the ranges and inverse spans the keys were made with, the bucket origin and
+#: ``ixf`` slots: the minima and inverse spans the keys were made with, the bucket origin and
 #: inverse width, the ranges at the previous selection, the rates of change, the keys' error
 #: bounds at this selection, the drift allowed, then the bounds of the nodes the branch and bound
 #: (:func:`planner.po_flat_index_query.ix_candidates`) puts aside (at most one per tree level).
-LO, HI, R, ORIGIN, INVW, PLO, PHI, RATE, SHIFT_LO, SHIFT_HI, DRIFTV, STACK = 0, 4, 8, 12, 13, 14, 18, 22, 26, 27, 28, 29
+LO, R, ORIGIN, INVW, PLO, PHI, RATE, SHIFT_LO, SHIFT_HI, DRIFTV, STACK = 0, 4, 8, 9, 10, 14, 18, 22, 23, 24, 25
 IXF_LEN = STACK + 64
 
 
@@ -120,12 +121,12 @@ def _bucket_of(v: float, ixf: np.ndarray, nb: int) -> int:
 
 
 @njit(cache=True, inline="always")
-def _key(cn: np.ndarray, v: int, b: int, ixf: np.ndarray) -> float:
-    """``A`` of the criteria ``cn[v]`` (the weighted sum without criterion ``b``)."""
+def _key(a0: float, a1: float, a2: float, a3: float, b: int, ixf: np.ndarray) -> float:
+    """``A`` of the criteria ``a`` (their weighted sum without criterion ``b``, as built)."""
     s = 0.0
-    for c in range(NCRIT):
+    for c, v in enumerate((a0, a1, a2, a3)):
         if c != b:
-            s += (cn[v, c] - ixf[LO + c]) * ixf[R + c]
+            s += (v - ixf[LO + c]) * ixf[R + c]
     return s
 
 
@@ -204,7 +205,7 @@ def ix_insert(v: int, p: int, cn: np.ndarray, ix: tuple) -> None:
         return
     st = bk[0, k]
     s = st + cnt
-    hf[s, 0] = _key(cn, v, b, ixf)
+    hf[s, 0] = _key(cn[v, 0], cn[v, 1], cn[v, 2], cn[v, 3], b, ixf)
     hf[s, 1] = xb
     hn[0, s] = p
     hn[1, p] = s
@@ -218,16 +219,16 @@ def ix_insert(v: int, p: int, cn: np.ndarray, ix: tuple) -> None:
 
 
 @njit(cache=True, inline="always")
-def ix_remove(v: int, ix: tuple) -> None:
-    """The member at pool position ``v`` leaves the index (if valid)."""
+def ix_remove(p: int, ix: tuple) -> None:
+    """The member at pool position ``p`` leaves the index (if valid)."""
     hf, hn, bk, bf, ixi, _, _ = ix
     if ixi[VALID] == 0:
         return
-    k = hn[2, v]
+    k = hn[2, p]
     st = bk[0, k]
     cnt = bk[1, k] - 1
     bk[1, k] = cnt
-    i = hn[1, v] - st
+    i = hn[1, p] - st
     if i != cnt:
         _swap(hf, hn, st + i, st + cnt)  # the last member fills the hole, then finds its place
         if _sift_up(hf, hn, st, i) == i:
@@ -260,7 +261,6 @@ def ix_build(x: np.ndarray, count: int, lohi: np.ndarray, r0: float, r1: float, 
     n = hf.shape[0]
     for c in range(NCRIT):
         ixf[LO + c] = lohi[0, c]
-        ixf[HI + c] = lohi[1, c]
     ixf[R], ixf[R + 1], ixf[R + 2], ixf[R + 3] = r0, r1, r2, r3
     nb = min(max(count // ixi[PERBUCKET], MIN_BUCKETS), MAX_BUCKETS, max(n // 2, 1))
     span = lohi[1, b] - lohi[0, b]
@@ -296,11 +296,7 @@ def ix_build(x: np.ndarray, count: int, lohi: np.ndarray, r0: float, r1: float, 
         k = hn[2, i]
         s = bk[0, k] + bk[1, k]
         bk[1, k] += 1
-        key = 0.0
-        for c in range(NCRIT):
-            if c != b:
-                key += (x[c, i] - ixf[LO + c]) * ixf[R + c]
-        hf[s, 0] = key
+        hf[s, 0] = _key(x[0, i], x[1, i], x[2, i], x[3, i], b, ixf)
         hf[s, 1] = x[b, i]
         hn[0, s] = i
         hn[1, i] = s

@@ -17,39 +17,25 @@ def ix_range(b: int, lohi: np.ndarray, ix: tuple) -> None:
     ``x_b``, so they hold the extremes; the tree finds them: a node holds members when its root
     key is finite)."""
     hf, _, bk, bf, ixi, _, _ = ix
-    leaves = ixi[LEAVES]
     if not bf[1, 1] < np.inf:
         return
-    i = 1
-    while i < leaves:
-        i = 2 * i if bf[2 * i, 1] < np.inf else 2 * i + 1
-    k = i - leaves
-    lo = np.inf
-    nlo = 0.0
-    for s in range(bk[0, k], bk[0, k] + bk[1, k]):
-        v = hf[s, 1]
-        if v < lo:
-            lo = v
-            nlo = 1.0
-        elif v == lo:
-            nlo += 1.0
-    i = 1
-    while i < leaves:
-        i = 2 * i + 1 if bf[2 * i + 1, 1] < np.inf else 2 * i
-    k = i - leaves
-    hi = -np.inf
-    nhi = 0.0
-    for s in range(bk[0, k], bk[0, k] + bk[1, k]):
-        v = hf[s, 1]
-        if v > hi:
-            hi = v
-            nhi = 1.0
-        elif v == hi:
-            nhi += 1.0
-    lohi[0, b] = lo
-    lohi[1, b] = hi
-    lohi[2, b] = nlo
-    lohi[3, b] = nhi
+    for end in range(2):  # 0: the lowest non-empty bucket and its minimum, 1: the highest and its maximum
+        i = 1
+        while i < ixi[LEAVES]:
+            i = 2 * i + (end if bf[2 * i + end, 1] < np.inf else 1 - end)
+        k = i - ixi[LEAVES]
+        sign = 1.0 if end == 0 else -1.0  # the maximum is the minimum of the negated values
+        best = np.inf
+        hits = 0.0
+        for s in range(bk[0, k], bk[0, k] + bk[1, k]):
+            v = sign * hf[s, 1]
+            if v < best:
+                best = v
+                hits = 1.0
+            elif v == best:
+                hits += 1.0
+        lohi[end, b] = sign * best
+        lohi[2 + end, b] = hits
 
 
 @njit(cache=True, inline="always")

@@ -61,12 +61,20 @@ def _column_range(xbits: np.ndarray, c: int, count: int, lohi: np.ndarray) -> No
 
 
 @njit(cache=True, fastmath=_SAFE_FAST, inline="always")
+def _approx_score(x: np.ndarray, i: int, l0: float, l1: float, l2: float, l3: float, r0: float, r1: float,
+                  r2: float, r3: float) -> float:
+    """Approximate normalised sum of member ``i`` over minima ``l`` and inverse spans ``r`` (exact to about
+    1e-14)."""
+    return (x[0, i] - l0) * r0 + (x[1, i] - l1) * r1 + (x[2, i] - l2) * r2 + (x[3, i] - l3) * r3
+
+
+@njit(cache=True, fastmath=_SAFE_FAST, inline="always")
 def _approx_scores(x: np.ndarray, count: int, lohi: np.ndarray, r0: float, r1: float, r2: float,
                    r3: float, buf: np.ndarray) -> None:
-    """``buf[i]`` = approximate normalised sum of member ``i`` (exact to about 1e-14): one vector pass."""
+    """``buf[i]`` = :func:`_approx_score` of every member: one vector pass (the minima read once, before)."""
     l0, l1, l2, l3 = lohi[0, 0], lohi[0, 1], lohi[0, 2], lohi[0, 3]
     for i in range(count):
-        buf[i] = (x[0, i] - l0) * r0 + (x[1, i] - l1) * r1 + (x[2, i] - l2) * r2 + (x[3, i] - l3) * r3
+        buf[i] = _approx_score(x, i, l0, l1, l2, l3, r0, r1, r2, r3)
 
 
 @njit(cache=True, inline="always")
@@ -123,7 +131,7 @@ def _inverse_span(lohi: np.ndarray, c: int) -> float:
 
 
 @njit(cache=True, inline="always")
-def _select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray, pos: np.ndarray, count: int,
+def _select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray, count: int,
             lohi: np.ndarray, dirty: np.ndarray, buf: np.ndarray, bufbits: np.ndarray, mode: int, ix: tuple) -> int:
     """The pool member the rule expands (see the module docstring); returns its cell.
 
@@ -145,7 +153,7 @@ def _select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray,
     if not (r0 < np.inf and r1 < np.inf and r2 < np.inf and r3 < np.inf):
         return pid[_exact_argmin(x, pord, count, lohi, buf, np.inf, False)]  # a span below 2**-1024
     if ix_ready(x, count, lohi, r0, r1, r2, r3, ix):
-        return pid[_index_select(x, pord, pos, lohi, r0, r1, r2, r3, buf, ix)]
+        return pid[_index_select(x, pord, lohi, r0, r1, r2, r3, buf, ix)]
     _approx_scores(x, count, lohi, r0, r1, r2, r3, buf)
     k1 = _min_key(bufbits, count)
     limit = bits_float(k1 & ~_INDEX_MASK) + KEY_ROUNDING + SCORE_SLACK  # every score that can be the smallest is below
@@ -155,20 +163,19 @@ def _select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray,
 
 
 @njit(cache=True, inline="always")
-def _index_select(x: np.ndarray, pord: np.ndarray, pos: np.ndarray, lohi: np.ndarray, r0: float, r1: float,
-                  r2: float, r3: float, buf: np.ndarray, ix: tuple) -> int:
+def _index_select(x: np.ndarray, pord: np.ndarray, lohi: np.ndarray, r0: float, r1: float, r2: float, r3: float,
+                  buf: np.ndarray, ix: tuple) -> int:
     """Pool position of the selection through the score index (:mod:`planner.po_flat_index`): its
     candidates scored afresh as the vector pass scores, then the same filter and exact re-scoring."""
     hn, ixi, work = ix[1], ix[4], ix[6]
     b = ixi[CRIT]
-    ncand, best = ix_candidates(lohi[0, b], _inverse_span(lohi, b), PRUNE_SLACK, ix, buf)
-    l0, l1, l2, l3 = lohi[0, 0], lohi[0, 1], lohi[0, 2], lohi[0, 3]
+    ncand, best = ix_candidates(lohi[0, b], (r0, r1, r2, r3)[b], PRUNE_SLACK, ix, buf)
     least = np.inf
     kept = 0
     for i in range(ncand):
         if buf[i] <= best + PRUNE_SLACK:
             p = hn[0, work[1, i]]
-            sc = (x[0, p] - l0) * r0 + (x[1, p] - l1) * r1 + (x[2, p] - l2) * r2 + (x[3, p] - l3) * r3
+            sc = _approx_score(x, p, lohi[0, 0], lohi[0, 1], lohi[0, 2], lohi[0, 3], r0, r1, r2, r3)
             work[1, kept] = p
             buf[kept] = sc
             kept += 1

@@ -14,13 +14,12 @@ from planner.astar_po import (
     MODE_MATLAB,
     MODE_NORM,
     MODE_PO,
-    criteria_layers,
+    kernel_inputs,
     paper_kernel,
     pareto_front,
     reference_kernel,
     select,
 )
-from planner.grid import step_lengths_m
 from planner.pareto import dominates
 from planner.plan import SINGLE_PATH_ALGORITHMS, plan, prepare
 from planner.scenarios import load_scenario
@@ -117,9 +116,7 @@ def test_norm_and_po_choose_differently() -> None:
 @pytest.mark.parametrize("name", ["mars", "paper-sim:0", "paper-sim:47"])
 def test_incremental_front_matches_recomputed(name: str) -> None:
     problem = prepare(load_scenario(name))
-    h, e, s_in, solar = criteria_layers(problem)
-    step = step_lengths_m(problem.scenario.costmap.cell_size_m)
-    args = (problem.tables.succ, step, h, e, s_in, solar, problem.start_index, problem.goal_index)
+    args = kernel_inputs(problem)
     for mode in (MODE_NORM, MODE_PO, MODE_MATLAB):
         scratch = reference_kernel(*args, mode, False)  # front and normalisation from scratch
         for a in (reference_kernel(*args, mode, True), paper_kernel(*args, mode, problem.width)):

@@ -13,8 +13,8 @@ from planner.astar_po import (
     MODE_MATLAB,
     MODE_NORM,
     MODE_PO,
-    criteria_layers,
     flat_kernel,
+    kernel_inputs,
     paper_kernel,
     pareto_front,
     reference_kernel,
@@ -22,7 +22,7 @@ from planner.astar_po import (
     select,
 )
 from planner.errors import InputError
-from planner.grid import neighbour_table, step_lengths_m
+from planner.grid import neighbour_table
 from planner.plan import plan, prepare
 from planner.po_flat_front import (
     _PAD,
@@ -85,7 +85,7 @@ class FlatOpenList:
         self.state[cell] = 0
 
     def select(self) -> int:
-        return int(_select(self.x, self.x.view(np.int64), self.pid, self.pord, self.pos, self.count, self.lohi,
+        return int(_select(self.x, self.x.view(np.int64), self.pid, self.pord, self.count, self.lohi,
                            self.dirty, self.buf, self.buf.view(np.int64), self.mode, self.ix))
 
     def pool(self) -> set[int]:
@@ -160,10 +160,8 @@ def test_flat_searches_equal_the_scratch_kernel(seed: int, corner: bool) -> None
     and as the tree kernel, on solar (4 criteria) random grids of several shapes."""
     rows, cols = 12 + 3 * seed, 31 - 2 * seed
     problem = prepare(random_scenario(rows, cols, 300 + seed, 0.15 + 0.03 * seed), corner_cutting=corner)
-    h, e, s_in, solar = criteria_layers(problem)
-    assert solar
-    step = step_lengths_m(problem.scenario.costmap.cell_size_m)
-    args = (problem.tables.succ, step, h, e, s_in, solar, problem.start_index, problem.goal_index)
+    args = kernel_inputs(problem)
+    assert args[5]  # the solar criterion
     for mode in (MODE_NORM, MODE_PO, MODE_MATLAB):
         ref = reference_kernel(*args, mode, False)
         flat = flat_kernel(*args, mode)

@@ -17,13 +17,12 @@ from planner.astar_po import (
     _leave,
     _select_indexed,
     build_tree,
-    criteria_layers,
+    kernel_inputs,
     paper_kernel,
     pareto_front,
     reference_kernel,
     select,
 )
-from planner.grid import step_lengths_m
 from planner.plan import prepare
 
 
@@ -109,10 +108,8 @@ def test_whole_searches_equal_the_scratch_kernel(seed: int, corner: bool) -> Non
     on solar (4 criteria) random grids of several shapes."""
     rows, cols = 14 + 3 * seed, 30 - 2 * seed
     problem = prepare(random_scenario(rows, cols, 100 + seed, 0.2 + 0.03 * seed), corner_cutting=corner)
-    h, e, s_in, solar = criteria_layers(problem)
-    assert solar
-    step = step_lengths_m(problem.scenario.costmap.cell_size_m)
-    args = (problem.tables.succ, step, h, e, s_in, solar, problem.start_index, problem.goal_index)
+    args = kernel_inputs(problem)
+    assert args[5]  # the solar criterion
     for mode in (MODE_NORM, MODE_PO, MODE_MATLAB):
         ref = reference_kernel(*args, mode, False)
         new = paper_kernel(*args, mode, problem.width)

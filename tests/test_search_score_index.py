@@ -11,8 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from test_search_flat import FlatOpenList
 
-from planner.astar_po import MODE_NORM, MODE_PO, criteria_layers, pareto_front, reference_kernel, select
-from planner.grid import step_lengths_m
+from planner.astar_po import MODE_NORM, MODE_PO, kernel_inputs, pareto_front, reference_kernel, select
 from planner.plan import prepare
 from planner.po_flat import FlatSearch
 from planner.po_flat_index import BUILDS, CRIT, LEAVES, LO, NBUCKETS, VALID, R
@@ -105,9 +104,7 @@ def test_indexed_searches_equal_the_scratch_kernel(seed: int) -> None:
     from-scratch reference, on solar (4 criteria) random grids."""
     rows, cols = 14 + 3 * seed, 30 - 2 * seed
     problem = prepare(random_scenario(rows, cols, 900 + seed, 0.12 + 0.03 * seed), corner_cutting=bool(seed % 2))
-    h, e, s_in, solar = criteria_layers(problem)
-    step = step_lengths_m(problem.scenario.costmap.cell_size_m)
-    args = (problem.tables.succ, step, h, e, s_in, solar, problem.start_index, problem.goal_index)
+    args = kernel_inputs(problem)
     for mode in (MODE_NORM, MODE_PO):
         ref = reference_kernel(*args, mode, False)
         for opts in EAGER:
@@ -120,10 +117,9 @@ def test_index_on_a_large_search_changes_nothing_and_is_used() -> None:
     """A 150x150 map where the open list (and its front) grows past 64 members: the index is built,
     and both searches are the ones without it (which the tests above tie to the scratch kernel),
     expansion for expansion."""
-    problem = prepare(random_scenario(150, 150, 41, 0.2), corner_cutting=False)
-    h, e, s_in, solar = criteria_layers(problem)
-    args = (problem.tables.succ, step_lengths_m(problem.scenario.costmap.cell_size_m), h, e, s_in, False,
-            problem.start_index, problem.goal_index)
+    problem = prepare(random_scenario(150, 150, 41, 0.2, sun=None), corner_cutting=False)
+    args = kernel_inputs(problem)
+    assert not args[5]  # three criteria, as on the goal map
     for mode in (MODE_NORM, MODE_PO):
         fast = FlatSearch(*args, mode, min_count=64)
         plain = FlatSearch(*args, mode, min_count=10**9)

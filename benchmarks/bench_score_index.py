@@ -1,0 +1,100 @@
+"""The score index (:mod:`planner.po_flat_index`) against the vector scan it replaces, on the goal map.
+
+``astar-norm`` on the 1000x1000 goal map of ``benchmarks/bench_scale.py``, the planner's flat
+kernel with the index as the planner builds it, with other thresholds, and with no index (the
+peer: the same kernel scanning its whole open list at every selection). Each configuration runs
+in its own process, in rounds that each start at another configuration (two searches stepped in
+turn in one process penalise the one with the larger working set); printed: the best nanoseconds
+per expansion over the expansions 0-100 k, 100 k-1 M and 1-2 M, and each against the scan's.
+
+``--ranges`` prints instead what the index relies on: how often each end of the open list's
+criterion ranges moves, at a few points of the search.
+
+Run: ``python -m benchmarks.bench_score_index [--rounds N] [--ranges]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+from benchmarks.bench_scale import goal_map
+from planner.astar_po import MODE_NORM, FlatSearch, kernel_inputs
+from planner.plan import prepare
+
+#: Configurations of :class:`planner.po_flat.FlatSearch`'s index; the last is the peer.
+CONFIGS = {
+    "planner (from 1,024 members, drift 2e-4)": {},
+    "from 384 members": {"min_count": 384},
+    "drift 2e-3": {"drift": 2e-3},
+    "drift 5e-5": {"drift": 5e-5},
+    "scan (no index)": {"min_count": 10**12},
+}
+SEGMENTS = (100_000, 1_000_000, 2_000_000)
+
+
+def one(name: str) -> list[float]:
+    """Seconds per expansion of one configuration over each segment (a fresh search)."""
+    args = (*kernel_inputs(prepare(goal_map(1000), corner_cutting=False)), MODE_NORM)
+    FlatSearch(*args, **CONFIGS[name]).advance(1000)  # compiled (or loaded) outside the clock
+    run = FlatSearch(*args, **CONFIGS[name])
+    out, done = [], 0
+    for end in SEGMENTS:
+        t0 = time.perf_counter()
+        run.advance(end - done)
+        out.append((time.perf_counter() - t0) / (end - done))
+        done = end
+    return out
+
+
+def ranges() -> None:
+    """Per criterion, the share of expansions at which the open list's minimum or maximum moves."""
+    run = FlatSearch(*kernel_inputs(prepare(goal_map(1000), corner_cutting=False)), MODE_NORM, min_count=10**12)
+    names = ("g", "h", "e", "s")
+    print(f"{'expansions':>11} {'open':>6}  " + "  ".join(f"{end} {c:>2}" for end in ("min", "max") for c in names))
+    for target in (300_000, 1_000_000, 3_000_000):
+        run.advance(target - run.expansions)
+        moved, prev = np.zeros(8), None
+        for _ in range(2000):
+            run.advance(1)
+            xs = run.x[:, : int(run.ints[3])]
+            now = np.concatenate([xs.min(axis=1), xs.max(axis=1)])
+            if prev is not None:
+                moved += now != prev
+            prev = now
+        print(f"{run.expansions:>11} {int(run.ints[3]):>6}  " + "  ".join(f"{m / 1999:6.1%}" for m in moved))
+
+
+def main() -> None:
+    """Run the configurations in alternating rounds and print the table (or the range moves)."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rounds", type=int, default=2)
+    ap.add_argument("--ranges", action="store_true", help="how often the ranges' ends move")
+    ap.add_argument("--one", choices=CONFIGS, help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.one:
+        print(json.dumps(one(args.one)))
+        return
+    if args.ranges:
+        ranges()
+        return
+    best = {name: [float("inf")] * len(SEGMENTS) for name in CONFIGS}
+    names = list(CONFIGS)
+    for r in range(args.rounds):
+        for name in names[r % len(names):] + names[: r % len(names)]:  # each round starts elsewhere
+            res = subprocess.run([sys.executable, "-m", "benchmarks.bench_score_index", "--one", name],
+                                 capture_output=True, text=True, check=True)
+            best[name] = [min(a, b) for a, b in zip(best[name], json.loads(res.stdout), strict=True)]
+    peer = best["scan (no index)"]
+    print(f"{'configuration':>42}  " + "  ".join(f"{s:>22}" for s in ("0-100 k ns (/ scan)", "100 k-1 M", "1-2 M")))
+    for name, vals in best.items():
+        print(f"{name:>42}  " + "  ".join(f"{v * 1e9:>13.0f} ({v / p:4.2f}x)" for v, p in zip(vals, peer, strict=True)))
+
+
+if __name__ == "__main__":
+    main()
