@@ -26,9 +26,7 @@ class CountedFlatSearch(FlatSearch):
     """:class:`planner.po_flat.FlatSearch` on :data:`_counted_slice`."""
 
     def _slice(self, budget: int) -> int:
-        return _counted_slice(*self.static, self.g, self.parent, self.state, self.order_of, self.cn, self.pos,
-                              self.nxt, self.prv, self.x, self.pid, self.pord, self.lohi, self.dirty, self.buf,
-                              self.tmp, *self.bits, self.ints, self.ix, budget)
+        return _counted_slice(*self.slice_args(), budget)
 
 
 def main() -> None:

@@ -15,15 +15,10 @@ Run: ``python -m benchmarks.bench_score_index [--rounds N] [--ranges]``.
 
 from __future__ import annotations
 
-import argparse
-import json
-import subprocess
-import sys
-import time
-
 import numpy as np
 
 from benchmarks.bench_scale import goal_map
+from benchmarks.common import configs_main, segment_times
 from planner.astar_po import MODE_NORM, FlatSearch, kernel_inputs
 from planner.plan import prepare
 
@@ -42,14 +37,7 @@ def one(name: str) -> list[float]:
     """Seconds per expansion of one configuration over each segment (a fresh search)."""
     args = (*kernel_inputs(prepare(goal_map(1000), corner_cutting=False)), MODE_NORM)
     FlatSearch(*args, **CONFIGS[name]).advance(1000)  # compiled (or loaded) outside the clock
-    run = FlatSearch(*args, **CONFIGS[name])
-    out, done = [], 0
-    for end in SEGMENTS:
-        t0 = time.perf_counter()
-        run.advance(end - done)
-        out.append((time.perf_counter() - t0) / (end - done))
-        done = end
-    return out
+    return segment_times(FlatSearch(*args, **CONFIGS[name]).advance, SEGMENTS)
 
 
 def ranges() -> None:
@@ -71,29 +59,9 @@ def ranges() -> None:
 
 
 def main() -> None:
-    """Run the configurations in alternating rounds and print the table (or the range moves)."""
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--rounds", type=int, default=2)
-    ap.add_argument("--ranges", action="store_true", help="how often the ranges' ends move")
-    ap.add_argument("--one", choices=CONFIGS, help=argparse.SUPPRESS)
-    args = ap.parse_args()
-    if args.one:
-        print(json.dumps(one(args.one)))
-        return
-    if args.ranges:
-        ranges()
-        return
-    best = {name: [float("inf")] * len(SEGMENTS) for name in CONFIGS}
-    names = list(CONFIGS)
-    for r in range(args.rounds):
-        for name in names[r % len(names):] + names[: r % len(names)]:  # each round starts elsewhere
-            res = subprocess.run([sys.executable, "-m", "benchmarks.bench_score_index", "--one", name],
-                                 capture_output=True, text=True, check=True)
-            best[name] = [min(a, b) for a, b in zip(best[name], json.loads(res.stdout), strict=True)]
-    peer = best["scan (no index)"]
-    print(f"{'configuration':>42}  " + "  ".join(f"{s:>22}" for s in ("0-100 k ns (/ scan)", "100 k-1 M", "1-2 M")))
-    for name, vals in best.items():
-        print(f"{name:>42}  " + "  ".join(f"{v * 1e9:>13.0f} ({v / p:4.2f}x)" for v, p in zip(vals, peer, strict=True)))
+    """Run the configurations in rotating rounds and print the table (or the range moves)."""
+    configs_main(__doc__, "benchmarks.bench_score_index", CONFIGS, one, "scan (no index)",
+                 ("0-100 k ns (/ scan)", "100 k-1 M", "1-2 M"), ("--ranges", "how often the ranges' ends move", ranges))
 
 
 if __name__ == "__main__":

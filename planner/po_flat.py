@@ -31,18 +31,23 @@ scratch (:func:`planner.po_reference.select`):
   smallest ``g``.
 * **Front** (the front rules; :func:`_front_enter`, :func:`_front_leave`): an open cell off the
   front sits in the list of a front cell that dominated it when checked (circular doubly linked
-  lists with one sentinel per cell). An entering cell is checked against the front in one vector
-  pass; if nothing dominates it, the front cells it dominates leave with their lists into its
-  list. When a front cell leaves, only the cells of its list are re-checked, in lexicographic
-  order of their criteria (a cell never dominates one before it), against the front; none of them
-  can dominate a front cell (it would be dominated by the leaving cell, so would that front cell).
+  lists with one sentinel per cell). An entering cell is checked against the front, in one vector
+  pass over a front under 256 cells and through spatial tiles of the front with bounding boxes
+  (:mod:`planner.po_flat_tiles`) from 256 on; if nothing dominates it, the front cells it
+  dominates leave with their lists into its list. When a front cell leaves, only the cells of its
+  list are re-checked, in lexicographic order of their criteria (a cell never dominates one before
+  it), against the front; none of them can dominate a front cell (it would be dominated by the
+  leaving cell, so would that front cell).
 
 Cost per expansion (``m`` open cells, ``F`` front cells): the selection ``O(m)`` vector work (about
 0.5 ns per member on this machine) below 1,024 members, above it the index's logarithmic updates and
 the tree and heap nodes its branch and bound visits; the front
-rules ``O(F)`` per entering successor. The slice runs without numba's reference counting (see
+rules ``O(F)`` per entering successor below 256 front cells, above it one vector pass over the
+``F / 7`` or so active tiles' boxes and the members of the few tiles (1-3 of about 200 on the goal
+map) whose box can hold an answer. The slice runs without numba's reference counting (see
 :func:`flat_slice`).
-Memory: about 150 bytes per grid cell (56 of them the index's), allocated lazily (``np.empty``).
+Memory: about 150 bytes per grid cell (56 of them the index's), 12 more for ``astar-po``'s tiles,
+allocated lazily (``np.empty``).
 """
 
 from __future__ import annotations
@@ -54,6 +59,7 @@ from planner.astar import FOUND, NO_PATH, RUNNING
 from planner.po_flat_front import _front_enter, _front_leave
 from planner.po_flat_index import new_index
 from planner.po_flat_pool import NCRIT, _pool_add, _pool_remove, _select
+from planner.po_flat_tiles import TILES_FROM, grid_width, new_tiles
 from planner.po_reference import MODE_NORM, SlicedSearch
 
 
@@ -64,7 +70,7 @@ def flat_slice(
     order_of: np.ndarray, cn: np.ndarray, pos: np.ndarray, nxt: np.ndarray, prv: np.ndarray,
     x: np.ndarray, pid: np.ndarray, pord: np.ndarray, lohi: np.ndarray, dirty: np.ndarray,
     buf: np.ndarray, tmp: np.ndarray, xbits: np.ndarray, bufbits: np.ndarray, ints: np.ndarray,
-    ix: tuple, budget: int,
+    ix: tuple, tl: tuple, budget: int,
 ) -> int:
     """At most ``budget`` expansions of Alg. 1 (see :mod:`planner.astar_po`); returns a status.
 
@@ -87,7 +93,7 @@ def flat_slice(
             break
         q = _select(x, xbits, pid, pord, count, lohi, dirty, buf, bufbits, mode, ix)
         if keep_front:
-            count = _front_leave(q, cn, order_of, x, pid, pord, pos, count, lohi, dirty, nxt, prv, n, tmp, ix)
+            count = _front_leave(q, cn, order_of, x, pid, pord, pos, count, lohi, dirty, nxt, prv, n, tmp, ix, tl)
         else:
             count = _pool_remove(q, x, pid, pord, pos, count, lohi, dirty, ix)
         state[q] = 2
@@ -111,7 +117,7 @@ def flat_slice(
             if sj == 1:
                 if keep_front:
                     count = _front_leave(j, cn, order_of, x, pid, pord, pos, count, lohi, dirty, nxt, prv, n,
-                                         tmp, ix)
+                                         tmp, ix, tl)
                 else:
                     count = _pool_remove(j, x, pid, pord, pos, count, lohi, dirty, ix)
             else:  # new, or closed and reopened (line 15)
@@ -126,7 +132,8 @@ def flat_slice(
             cn[j, 2] = e[j]
             cn[j, 3] = s_in[q, d] if use_solar else 0.0
             if keep_front:
-                count = _front_enter(j, cn, order_of, x, pid, pord, pos, count, lohi, dirty, nxt, prv, n, ix)
+                count = _front_enter(j, cn, order_of, x, pid, pord, pos, count, lohi, dirty, nxt, prv, n, tmp,
+                                     ix, tl)
             else:
                 count = _pool_add(j, cn, order_of, x, pid, pord, pos, count, lohi, dirty, ix)
         if found:
@@ -146,13 +153,17 @@ class FlatSearch(SlicedSearch):
     ----------
     succ, step, h, e, s_in, use_solar, start, goal, mode
         As for :func:`planner.po_reference.reference_kernel`.
+    tiles_from
+        Front size from which the tiles (:mod:`planner.po_flat_tiles`) hold the front and answer the
+        front rules' queries instead of a pass over it; the default is the planner's, tests vary it.
     **index
         Options of the score index (:func:`planner.po_flat_index.new_index`: ``min_count``,
         ``drift``, ``per_bucket``); the defaults are the planner's, tests vary them.
     """
 
     def __init__(self, succ: np.ndarray, step: np.ndarray, h: np.ndarray, e: np.ndarray,
-                 s_in: np.ndarray, use_solar: bool, start: int, goal: int, mode: int, **index: int) -> None:
+                 s_in: np.ndarray, use_solar: bool, start: int, goal: int, mode: int, tiles_from: int = TILES_FROM,
+                 **index: int) -> None:
         n = succ.shape[0]
         self.static = (np.ascontiguousarray(succ), np.ascontiguousarray(step, dtype=np.float64),
                        np.ascontiguousarray(h, dtype=np.float64), np.ascontiguousarray(e, dtype=np.float64),
@@ -178,6 +189,7 @@ class FlatSearch(SlicedSearch):
         self.bits = (self.x.view(np.int64), self.buf.view(np.int64))
         self.ints = np.zeros(4, np.int64)
         self.ix = new_index(n, **index)
+        self.tl = new_tiles(n if keep_front else 1, grid_width(self.static[0]) if keep_front else 1, tiles_from)
         self.status = RUNNING
         if self.start == self.goal:
             self.status = FOUND
@@ -192,11 +204,14 @@ class FlatSearch(SlicedSearch):
                                  self.lohi, self.dirty, self.ix)
         self.ints[0] = 1
 
+    def slice_args(self) -> tuple:
+        """The arguments of :func:`flat_slice` before ``budget``: the map's inputs, then the state."""
+        return (*self.static, self.g, self.parent, self.state, self.order_of, self.cn, self.pos, self.nxt,
+                self.prv, self.x, self.pid, self.pord, self.lohi, self.dirty, self.buf, self.tmp, *self.bits,
+                self.ints, self.ix, self.tl)
+
     def _slice(self, budget: int) -> int:
-        return flat_slice(
-            *self.static, self.g, self.parent, self.state, self.order_of, self.cn, self.pos, self.nxt,
-            self.prv, self.x, self.pid, self.pord, self.lohi, self.dirty, self.buf, self.tmp, *self.bits, self.ints,
-            self.ix, budget)
+        return flat_slice(*self.slice_args(), budget)
 
 
 def flat_kernel(succ: np.ndarray, step: np.ndarray, h: np.ndarray, e: np.ndarray, s_in: np.ndarray,

@@ -25,6 +25,7 @@ import numpy as np
 from numba import njit
 
 from planner.po_flat_pool import _SAFE_FAST, NCRIT, _pool_add, _pool_remove
+from planner.po_flat_tiles import tile_add, tile_dominator, tile_query, tile_remove, tiles_follow, tiles_live
 
 
 @njit(cache=True, fastmath=_SAFE_FAST, inline="always")
@@ -163,38 +164,70 @@ def _unlink(nxt: np.ndarray, prv: np.ndarray, v: int) -> None:
 
 
 @njit(cache=True, inline="always")
+def _join(v: int, cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pid: np.ndarray, pord: np.ndarray,
+          pos: np.ndarray, count: int, lohi: np.ndarray, dirty: np.ndarray, ix: tuple, tl: tuple) -> int:
+    """Cell ``v`` joins the front: the pool and its tile."""
+    if tiles_live(tl):
+        tile_add(v, cn, tl)
+    return _pool_add(v, cn, order_of, x, pid, pord, pos, count, lohi, dirty, ix)
+
+
+@njit(cache=True, inline="always")
+def _absorb(f: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, pord: np.ndarray, pos: np.ndarray,
+            count: int, lohi: np.ndarray, dirty: np.ndarray, nxt: np.ndarray, prv: np.ndarray, n: int,
+            head: int, ix: tuple, tl: tuple) -> int:
+    """Front cell ``f``, dominated by the cell whose sentinel is ``head``, leaves the front (pool and
+    tile) with its list into that cell's list."""
+    if tiles_live(tl):
+        tile_remove(f, cn, tl)
+    count = _pool_remove(f, x, pid, pord, pos, count, lohi, dirty, ix)
+    fh = n + f
+    if nxt[fh] != fh:  # splice f's list into v's
+        first = nxt[fh]
+        last = prv[fh]
+        after = nxt[head]
+        nxt[head] = first
+        prv[first] = head
+        nxt[last] = after
+        prv[after] = last
+    _link_after(nxt, prv, head, f)
+    return count
+
+
+@njit(cache=True, inline="always")
 def _front_enter(v: int, cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pid: np.ndarray,
                  pord: np.ndarray, pos: np.ndarray, count: int, lohi: np.ndarray, dirty: np.ndarray,
-                 nxt: np.ndarray, prv: np.ndarray, n: int, ix: tuple) -> int:
+                 nxt: np.ndarray, prv: np.ndarray, n: int, tmp: np.ndarray, ix: tuple, tl: tuple) -> int:
     """Open cell ``v`` (criteria in ``cn[v]``) joins the front or the list of a front cell that
     dominates it; returns the new front size."""
     a0, a1, a2, a3 = cn[v, 0], cn[v, 1], cn[v, 2], cn[v, 3]
+    head = n + v
+    tiles_follow(count, pid, cn, tl)
+    if tiles_live(tl):
+        w, d = tile_query(a0, a1, a2, a3, cn, tl, tmp)
+        if w >= 0:
+            _link_after(nxt, prv, n + w, v)
+            pos[v] = -1
+            return count
+        nxt[head] = head
+        prv[head] = head
+        for k in range(d):
+            count = _absorb(tmp[k], cn, x, pid, pord, pos, count, lohi, dirty, nxt, prv, n, head, ix, tl)
+        return _join(v, cn, order_of, x, pid, pord, pos, count, lohi, dirty, ix, tl)
     w, d, top = _scan(x, count, a0, a1, a2, a3, True)
     if w >= 0:
         _link_after(nxt, prv, n + pid[w], v)
         pos[v] = -1
         return count
-    head = n + v
     nxt[head] = head
     prv[head] = head
     i = top  # descending from the last dominated member: one moved into a hole comes from above,
     while d > 0:  # where none is dominated; stop at the d-th
         if _dominated_member(x, i, a0, a1, a2, a3):
             d -= 1
-            f = pid[i]
-            count = _pool_remove(f, x, pid, pord, pos, count, lohi, dirty, ix)
-            fh = n + f
-            if nxt[fh] != fh:  # splice f's list into v's
-                first = nxt[fh]
-                last = prv[fh]
-                after = nxt[head]
-                nxt[head] = first
-                prv[first] = head
-                nxt[last] = after
-                prv[after] = last
-            _link_after(nxt, prv, head, f)
+            count = _absorb(pid[i], cn, x, pid, pord, pos, count, lohi, dirty, nxt, prv, n, head, ix, tl)
         i -= 1
-    return _pool_add(v, cn, order_of, x, pid, pord, pos, count, lohi, dirty, ix)
+    return _join(v, cn, order_of, x, pid, pord, pos, count, lohi, dirty, ix, tl)
 
 
 @njit(cache=True, inline="always")
@@ -205,14 +238,56 @@ def _lex_less(cn: np.ndarray, a: int, b: int) -> bool:
     return False
 
 
+#: Lists longer than this are sorted by heapsort rather than insertion sort.
+_SHORT_LIST = 24
+
+
+@njit(cache=True, inline="always")
+def _sift_down(a: np.ndarray, root: int, end: int, cn: np.ndarray) -> None:
+    """Restore the max-heap (lexicographic) below ``root`` in ``a[:end]``."""
+    while True:
+        c = 2 * root + 1
+        if c >= end:
+            return
+        if c + 1 < end and _lex_less(cn, a[c], a[c + 1]):
+            c += 1
+        if not _lex_less(cn, a[root], a[c]):
+            return
+        a[root], a[c] = a[c], a[root]
+        root = c
+
+
+@njit(cache=True, inline="always")
+def _lex_sort(a: np.ndarray, nc: int, cn: np.ndarray) -> None:
+    """Sort the cells ``a[:nc]`` by their criteria ``cn`` lexicographically, in place: insertion sort
+    for the usual short lists, heapsort for the rare long ones (a list of a few hundred cells made
+    insertion sort about 4 % of ``astar-po``'s time on the goal map of ``benchmarks/bench_scale.py``)."""
+    if nc <= _SHORT_LIST:
+        for i in range(1, nc):
+            z = a[i]
+            j = i - 1
+            while j >= 0 and _lex_less(cn, z, a[j]):
+                a[j + 1] = a[j]
+                j -= 1
+            a[j + 1] = z
+        return
+    for root in range(nc // 2 - 1, -1, -1):
+        _sift_down(a, root, nc, cn)
+    for end in range(nc - 1, 0, -1):
+        a[0], a[end] = a[end], a[0]
+        _sift_down(a, 0, end, cn)
+
+
 @njit(cache=True, inline="always")
 def _front_leave(v: int, cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pid: np.ndarray,
                  pord: np.ndarray, pos: np.ndarray, count: int, lohi: np.ndarray, dirty: np.ndarray,
-                 nxt: np.ndarray, prv: np.ndarray, n: int, tmp: np.ndarray, ix: tuple) -> int:
+                 nxt: np.ndarray, prv: np.ndarray, n: int, tmp: np.ndarray, ix: tuple, tl: tuple) -> int:
     """Open cell ``v`` leaves the structure; the cells it held in its list are re-checked."""
     if pos[v] < 0:
         _unlink(nxt, prv, v)
         return count
+    if tiles_live(tl):
+        tile_remove(v, cn, tl)
     count = _pool_remove(v, x, pid, pord, pos, count, lohi, dirty, ix)
     head = n + v
     nc = 0
@@ -223,30 +298,28 @@ def _front_leave(v: int, cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pi
         y = nxt[y]
     nxt[head] = head
     prv[head] = head
-    for i in range(1, nc):  # insertion sort, lexicographic (lists are short)
-        z = tmp[i]
-        j = i - 1
-        while j >= 0 and _lex_less(cn, z, tmp[j]):
-            tmp[j + 1] = tmp[j]
-            j -= 1
-        tmp[j + 1] = z
-    wl = -1  # the previous cell's dominator: positions do not move while cells only join
+    _lex_sort(tmp, nc, cn)
+    wl = -1  # the previous cell's dominator (a cell): front cells stay while cells only join
     for i in range(nc):
         z = tmp[i]
         a0, a1, a2, a3 = cn[z, 0], cn[z, 1], cn[z, 2], cn[z, 3]
         if count > 0 and _dominates_member(x, count - 1, a0, a1, a2, a3):  # often a cell just joined
-            w = count - 1
-        elif wl >= 0 and _dominates_member(x, wl, a0, a1, a2, a3):
+            w = pid[count - 1]
+        elif wl >= 0 and _dominates_member(x, pos[wl], a0, a1, a2, a3):
             w = wl
+        elif tiles_live(tl):
+            w = tile_dominator(a0, a1, a2, a3, cn, tl)
         else:
             w = _scan_up(x, count, a0, a1, a2, a3)
+            if w >= 0:
+                w = pid[w]
         if w >= 0:
-            _link_after(nxt, prv, n + pid[w], z)
+            _link_after(nxt, prv, n + w, z)
             pos[z] = -1
             wl = w
         else:
             zh = n + z
             nxt[zh] = zh
             prv[zh] = zh
-            count = _pool_add(z, cn, order_of, x, pid, pord, pos, count, lohi, dirty, ix)
+            count = _join(z, cn, order_of, x, pid, pord, pos, count, lohi, dirty, ix, tl)
     return count

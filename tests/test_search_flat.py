@@ -36,14 +36,16 @@ from planner.po_flat_front import (
 )
 from planner.po_flat_index import new_index
 from planner.po_flat_pool import NCRIT, _pool_add, _pool_remove, _select
+from planner.po_flat_tiles import new_tiles
 
 
 class FlatOpenList:
     """An open list held by the flat kernel's structures, filled and emptied by hand."""
 
-    def __init__(self, n: int, mode: int, **index: int) -> None:
+    def __init__(self, n: int, mode: int, width: int = 7, tiles_from: int = 0, **index: int) -> None:
         self.n, self.mode = n, mode
         self.ix = new_index(n, **index)
+        self.tl = new_tiles(n, width, tiles_from)
         self.state = np.zeros(n, np.int8)
         self.order_of = np.zeros(n, np.int64)
         self.cn = np.zeros((n, NCRIT))
@@ -74,14 +76,14 @@ class FlatOpenList:
                                    self.ix)
         else:
             self.count = _front_enter(cell, self.cn, self.order_of, *self._pool(), self.count, self.lohi,
-                                      self.dirty, self.nxt, self.prv, self.n, self.ix)
+                                      self.dirty, self.nxt, self.prv, self.n, self.tmp, self.ix, self.tl)
 
     def leave(self, cell: int) -> None:
         if self.mode == MODE_NORM:
             self.count = _pool_remove(cell, *self._pool(), self.count, self.lohi, self.dirty, self.ix)
         else:
             self.count = _front_leave(cell, self.cn, self.order_of, *self._pool(), self.count, self.lohi,
-                                      self.dirty, self.nxt, self.prv, self.n, self.tmp, self.ix)
+                                      self.dirty, self.nxt, self.prv, self.n, self.tmp, self.ix, self.tl)
         self.state[cell] = 0
 
     def select(self) -> int:
@@ -92,16 +94,17 @@ class FlatOpenList:
         return set(self.pid[: self.count].tolist())
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=300, deadline=None)
 @given(st.integers(1, 80), st.integers(3, 4), st.integers(0, 10**6),
-       st.sampled_from([MODE_NORM, MODE_PO, MODE_MATLAB]))
-def test_flat_selection_equals_scratch(m: int, k: int, seed: int, mode: int) -> None:
+       st.sampled_from([MODE_NORM, MODE_PO, MODE_MATLAB]), st.integers(1, 40), st.sampled_from([0, 5, 10**9]))
+def test_flat_selection_equals_scratch(m: int, k: int, seed: int, mode: int, width: int, tiles_from: int) -> None:
     """Random open lists built by entries, re-entries (a cell's criteria change, as when its g
     improves) and removals; after every step the flat choice is the one recomputed from scratch,
-    the pool is the open list (astar-norm) or exactly its Pareto front, and the ranges are exact."""
+    the pool is the open list (astar-norm) or exactly its Pareto front, and the ranges are exact.
+    The front's queries go through tiles of grids of any width, from any front size, or never."""
     rng = np.random.default_rng(seed)
     n = int(rng.integers(1, 90))
-    ol = FlatOpenList(n, mode)
+    ol = FlatOpenList(n, mode, width, tiles_from)
     scale = 10.0 ** rng.integers(-3, 4, size=k)  # criteria of very different magnitudes
     for cells in random_open_list_steps(ol, rng, n, k, m, scale):
         if not len(cells):
