@@ -2,10 +2,12 @@
 front they replace, on the goal map.
 
 ``astar-po`` on the 1000x1000 goal map of ``benchmarks/bench_scale.py``, the planner's flat kernel
-with the tiles as the planner uses them (fronts of 256 cells or more), and the peer: the same
-kernel with one vector pass over the front per dominance query (tiles never queried). Each runs
-in its own process, in rotating rounds; printed: the best nanoseconds per expansion over the
-expansions 0-1 M, 1-3 M and 3-6 M, and each against the pass's.
+with the tiles as the planner uses them (fronts of 256 cells or more) and no score index, the same
+with the score index over the front from 1,024 members (as ``astar-norm`` uses it over the open
+list), and the peer: the planner's kernel with one vector pass over the front per dominance query
+(tiles never queried). Each runs in its own process, in rotating rounds; printed: the best
+nanoseconds per expansion over the expansions 0-1 M, 1-6 M, 6-10 M and 10-15 M, and each against
+the pass's.
 
 ``--study`` prints instead what the tiles rely on: at a few points of the search, for tiles of
 8-64 cells on a side, how many tiles and members a query has to visit (vectors: 200 front cells
@@ -25,8 +27,9 @@ from planner.astar_po import MODE_PO, FlatSearch, kernel_inputs
 from planner.plan import prepare
 
 #: Options of :class:`planner.po_flat.FlatSearch`; the last is the peer.
-CONFIGS = {"tiles (the planner's)": {}, "pass over the front": {"tiles_from": 10**12}}
-SEGMENTS = (1_000_000, 3_000_000, 6_000_000)
+CONFIGS = {"tiles (the planner's)": {}, "score index on the front": {"min_count": 1024},
+           "pass over the front": {"tiles_from": 10**12}}
+SEGMENTS = (1_000_000, 6_000_000, 10_000_000, 15_000_000)
 
 
 def _search(**opts: int) -> FlatSearch:
@@ -81,7 +84,7 @@ def study() -> None:
 def main() -> None:
     """Run the configurations in rotating rounds and print the table (or the study)."""
     configs_main(__doc__, "benchmarks.bench_front_tiles", CONFIGS, one, "pass over the front",
-                 ("0-1 M ns (/ pass)", "1-3 M", "3-6 M"),
+                 ("0-1 M ns (/ pass)", "1-6 M", "6-10 M", "10-15 M"),
                  ("--study", "boxes and members a query visits, by tile side", study))
 
 

@@ -18,7 +18,8 @@ scratch (:func:`planner.po_reference.select`):
   removal moves the last member into the hole. The range ``[lo, hi]`` of each column, and how
   many members attain each end, are updated on entry and removal; the column is rescanned (one
   vector pass) only when the last member at an end leaves.
-* **Selection** (:func:`_select`): from 1,024 members on, the score index's branch and bound hands
+* **Selection** (:func:`_select`): from 1,024 members on (``astar-norm`` only: the front's members
+  churn too much, :data:`FRONT_INDEX_FROM`), the score index's branch and bound hands
   over the few members that can be within ``1e-8`` of the smallest sum, scored afresh as below.
   Otherwise one vector pass computes every member's normalised sum with
   multiplications by ``1 / span`` instead of divisions (exact to about ``1e-14``; a span too small
@@ -146,6 +147,15 @@ def flat_slice(
     return status
 
 
+#: Pool size from which ``astar-po``'s selection (over the front) would use the score index: never.
+#: The front's members churn (they leave whenever a cell entering dominates them, and come back
+#: when their dominator leaves), and the index's upkeep then costs more than the scans it saves:
+#: 1.9x the time per expansion over expansions 10-15 M of the goal map, fronts of about 2,700 (0.78x
+#: over 1-6 M, fronts up to 1,400), and the long searches spend most of their time late
+#: (``python -m benchmarks.bench_front_tiles``, "score index on the front").
+FRONT_INDEX_FROM = 10**12
+
+
 class FlatSearch(SlicedSearch):
     """State of one run of Alg. 1 on the flat kernel, advanced in bounded slices.
 
@@ -158,7 +168,8 @@ class FlatSearch(SlicedSearch):
         front rules' queries instead of a pass over it; the default is the planner's, tests vary it.
     **index
         Options of the score index (:func:`planner.po_flat_index.new_index`: ``min_count``,
-        ``drift``, ``per_bucket``); the defaults are the planner's, tests vary them.
+        ``drift``, ``per_bucket``); the defaults are the planner's (for the front rules no index
+        unless ``min_count`` is given, :data:`FRONT_INDEX_FROM`), tests vary them.
     """
 
     def __init__(self, succ: np.ndarray, step: np.ndarray, h: np.ndarray, e: np.ndarray,
@@ -188,6 +199,8 @@ class FlatSearch(SlicedSearch):
         self.tmp = np.empty(n if keep_front else 1, np.int64)
         self.bits = (self.x.view(np.int64), self.buf.view(np.int64))
         self.ints = np.zeros(4, np.int64)
+        if keep_front:
+            index.setdefault("min_count", FRONT_INDEX_FROM)
         self.ix = new_index(n, **index)
         self.tl = new_tiles(n if keep_front else 1, grid_width(self.static[0]) if keep_front else 1, tiles_from)
         self.status = RUNNING
