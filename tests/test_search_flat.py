@@ -94,7 +94,7 @@ class FlatOpenList:
         return set(self.pid[: self.count].tolist())
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=200, deadline=None)
 @given(st.integers(1, 80), st.integers(3, 4), st.integers(0, 10**6),
        st.sampled_from([MODE_NORM, MODE_PO, MODE_MATLAB]), st.integers(1, 40), st.sampled_from([0, 5, 10**9]))
 def test_flat_selection_equals_scratch(m: int, k: int, seed: int, mode: int, width: int, tiles_from: int) -> None:

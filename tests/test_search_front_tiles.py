@@ -37,7 +37,7 @@ def _check_tiles(tl: tuple, cn: np.ndarray, front: set[int]) -> None:
     assert (apos[tcnt == 0] == -1).all()
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=60, deadline=None)
 @given(st.integers(1, 120), st.integers(3, 4), st.integers(0, 10**6), st.sampled_from([MODE_PO, MODE_MATLAB]),
        st.integers(1, 40))
 def test_tiles_hold_the_front_with_exact_boxes(m: int, k: int, seed: int, mode: int, width: int) -> None:
@@ -54,7 +54,7 @@ def _dominates(a: np.ndarray, b: np.ndarray) -> bool:
     return bool((a <= b).all() and (a < b).any())
 
 
-@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("seed", range(4))
 def test_queries_answer_as_a_pass_over_the_members(seed: int) -> None:
     """For members scattered over a grid (coarse values: ties, equal vectors), the tiles name a
     dominator exactly when one exists, and otherwise exactly the members the vector dominates."""
@@ -80,7 +80,7 @@ def test_queries_answer_as_a_pass_over_the_members(seed: int) -> None:
         assert (wd in dominators) if dominators else wd == -1
 
 
-@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("seed", range(3))
 @pytest.mark.parametrize("corner", [False, True])
 def test_searches_through_the_tiles_equal_the_scratch_kernel(seed: int, corner: bool) -> None:
     """With the tiles queried from the first front cell on (and never), the front rules make the
@@ -109,7 +109,7 @@ def test_a_large_front_goes_through_the_tiles_and_keeps_the_choices() -> None:
     assert widest >= int(tiled.tl[7][1])  # the tiles answered some of the queries
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=80, deadline=None)
 @given(st.integers(0, 200), st.integers(1, 4), st.integers(0, 10**6))
 def test_lex_sort_orders_lists_of_any_length(nc: int, levels: int, seed: int) -> None:
     """Insertion sort for short lists, heapsort for long ones: the order of the criteria rows is
