@@ -3,6 +3,7 @@ in separate processes in rotating rounds."""
 
 from __future__ import annotations
 
+import argparse
 import json
 import subprocess
 import sys
@@ -63,8 +64,6 @@ def configs_main(doc: str, module: str, configs: dict[str, dict], one: Callable[
     """Command line of a benchmark of kernel configurations: ``--rounds N`` runs each configuration
     in its own process (:func:`rounds_in_processes`, the child is called with ``--one NAME``) and
     prints them against ``peer``; the flag ``extra = (name, help, fn)`` runs ``fn`` instead."""
-    import argparse
-
     ap = argparse.ArgumentParser(description=doc.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=2)
     ap.add_argument(extra[0], action="store_true", help=extra[1])

@@ -150,8 +150,8 @@ def flat_slice(
 #: Pool size from which ``astar-po``'s selection (over the front) would use the score index: never.
 #: The front's members churn (they leave whenever a cell entering dominates them, and come back
 #: when their dominator leaves), and the index's upkeep then costs more than the scans it saves:
-#: 1.9x the time per expansion over expansions 10-15 M of the goal map, fronts of about 2,700 (0.78x
-#: over 1-6 M, fronts up to 1,400), and the long searches spend most of their time late
+#: 1.9x the time per expansion over expansions 10-15 M of the goal map (0.78x over 1-6 M, while
+#: the front is smaller), and the long searches spend most of their time late
 #: (``python -m benchmarks.bench_front_tiles``, "score index on the front").
 FRONT_INDEX_FROM = 10**12
 

@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit
 
 from planner.po_flat_pool import _SAFE_FAST, NCRIT, _pool_add, _pool_remove
-from planner.po_flat_tiles import tile_add, tile_dominator, tile_query, tile_remove, tiles_follow, tiles_live
+from planner.po_flat_tiles import tile_add, tile_dominator, tile_query, tile_remove, tiles_due, tiles_follow, tiles_live
 
 
 @njit(cache=True, fastmath=_SAFE_FAST, inline="always")
@@ -202,7 +202,8 @@ def _front_enter(v: int, cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pi
     dominates it; returns the new front size."""
     a0, a1, a2, a3 = cn[v, 0], cn[v, 1], cn[v, 2], cn[v, 3]
     head = n + v
-    tiles_follow(count, pid, cn, tl)
+    if tiles_due(count, tl):
+        tiles_follow(count, pid, cn, tl)
     if tiles_live(tl):
         w, d = tile_query(a0, a1, a2, a3, cn, tl, tmp)
         if w >= 0:
@@ -260,8 +261,7 @@ def _sift_down(a: np.ndarray, root: int, end: int, cn: np.ndarray) -> None:
 @njit(cache=True, inline="always")
 def _lex_sort(a: np.ndarray, nc: int, cn: np.ndarray) -> None:
     """Sort the cells ``a[:nc]`` by their criteria ``cn`` lexicographically, in place: insertion sort
-    for the usual short lists, heapsort for the rare long ones (a list of a few hundred cells made
-    insertion sort about 4 % of ``astar-po``'s time on the goal map of ``benchmarks/bench_scale.py``)."""
+    for the usual short lists, heapsort for the rare long ones (insertion sort is quadratic)."""
     if nc <= _SHORT_LIST:
         for i in range(1, nc):
             z = a[i]

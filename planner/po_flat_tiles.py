@@ -33,7 +33,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from planner.grid import NEIGHBOUR_OFFSETS
+from planner.grid import offset_index
 from planner.po_flat_pool import _SAFE_FAST, NCRIT
 
 #: Side of a tile in cells.
@@ -43,7 +43,7 @@ TILE = 16
 def grid_width(succ: np.ndarray) -> int:
     """Width of the grid whose successor table is ``succ``: the offset of any downward move, or the
     number of cells when there is none (a single row, or no cell with a free cell below it)."""
-    down = next(k for k, (dr, dc) in enumerate(NEIGHBOUR_OFFSETS) if dr == 1 and dc == 0)
+    down = offset_index(1, 0)
     rows = np.flatnonzero(succ[:, down] >= 0) if succ.shape[0] else np.empty(0, np.int64)
     if len(rows) == 0:
         return max(int(succ.shape[0]), 1)
@@ -75,11 +75,19 @@ def tiles_live(tl: tuple) -> bool:
     return tl[7][2] != 0
 
 
+@njit(cache=True, inline="always")
+def tiles_due(count: int, tl: tuple) -> bool:
+    """Whether a front of ``count`` cells should fill (or empty) the tiles (:func:`tiles_follow`)."""
+    ti = tl[7]
+    return count >= ti[1] if ti[2] == 0 else count < ti[1] // 2
+
+
 @njit(cache=True)
 def tiles_follow(count: int, pid: np.ndarray, cn: np.ndarray, tl: tuple) -> None:
     """Fill the tiles with the front (pool members ``pid[:count]``) once it reaches ``ti[1]`` cells,
     and empty them when it falls below half of that: small fronts pay neither the queries nor the
-    upkeep (on ``mars``, fronts of 60-190 cells, the upkeep alone cost about a quarter of the search)."""
+    upkeep. Called only when :func:`tiles_due` says so (a call per entering cell would cost the small
+    searches)."""
     ti = tl[7]
     if ti[2] == 0:
         if count >= ti[1]:
@@ -162,7 +170,7 @@ def _candidates(a0: float, a1: float, a2: float, a3: float, tl: tuple, down: boo
     """One vector pass over the active boxes: ``flags[0, p]`` = whether the lower corner of the box at
     position ``p`` is ``<= a`` everywhere and (with ``down``) ``flags[1, p]`` = whether its upper
     corner is ``>= a`` everywhere; the flags past the last box, up to a multiple of 8, are cleared.
-    Returns the number of 8-flag words to read (:func:`_members`)."""
+    Returns the number of 8-flag words to read (:func:`_visit`)."""
     box, ti, fl = tl[6], tl[7], tl[8]
     na = ti[0]
     for p in range(na):
@@ -218,7 +226,7 @@ def _visit(words: int, row: int, a0: float, a1: float, a2: float, a3: float, cn:
 @njit(cache=True)
 def tile_dominator(a0: float, a1: float, a2: float, a3: float, cn: np.ndarray, tl: tuple) -> int:
     """A front cell that dominates ``a``, or -1."""
-    return _visit(_candidates(a0, a1, a2, a3, tl, False), 0, a0, a1, a2, a3, cn, tl, tl[3])
+    return _visit(_candidates(a0, a1, a2, a3, tl, False), 0, a0, a1, a2, a3, cn, tl, tl[3])  # no output
 
 
 @njit(cache=True)
