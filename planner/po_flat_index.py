@@ -90,13 +90,36 @@ def new_index(n: int, min_count: int = MIN_COUNT, drift: float = DRIFT, per_buck
     ixf[PLO:RATE] = np.nan  # no previous selection: every range counts as just moved
     ixf[DRIFTV] = max(float(drift), 0.0)
     return (np.empty((n, 2)), np.empty((3, n), np.int64), np.zeros((4, MAX_BUCKETS), np.int64),
-            np.zeros((2 * MAX_BUCKETS, 2)), ixi, ixf, np.empty((2, n), np.int64))
+            np.zeros((2 * MAX_BUCKETS, 4)), ixi, ixf, np.empty((2, n), np.int64))
 
 
 @njit(cache=True, inline="always")
-def _bound(bf: np.ndarray, i: int, lo_b: float, r_b: float) -> float:
-    """Lower bound of the sums under tree node ``i`` (``nan`` or ``inf`` when it holds no member)."""
-    return bf[i, 1] + (max(bf[i, 0], lo_b) - lo_b) * r_b
+def _offset(bf: np.ndarray, i: int, q: tuple) -> float:
+    """Least difference between a member's sum and its key under tree node ``i``, for the query
+    terms ``q`` (:func:`query_terms`)."""
+    col, lo_b, hi_b, lo0, d, dr = q
+    xe = min(max(bf[i, col], lo_b), hi_b)
+    return (xe - lo0) * d - dr
+
+
+@njit(cache=True, inline="always")
+def _bound(bf: np.ndarray, i: int, q: tuple) -> float:
+    """Lower bound of the sums under tree node ``i`` (``inf`` when it holds no member)."""
+    return bf[i, 1] + _offset(bf, i, q)
+
+
+@njit(cache=True, inline="always")
+def query_terms(lo_b: float, hi_b: float, r_b: float, ix: tuple) -> tuple:
+    """Terms of the bounds at a selection with ``x_b``'s range ``[lo_b, hi_b]`` and inverse span
+    ``r_b``: a member's sum minus its key is ``(x_b - lo0) * d - dr`` (``d = r_b - r0``,
+    ``dr = (lo_b - lo0) * r_b``, ``lo0`` and ``r0`` as built), linear in ``x_b``, so least at the
+    smallest ``x_b`` of a node when ``d >= 0`` (column 0 of the tree) and at the largest otherwise
+    (column 2), both clamped to today's range."""
+    ixi, ixf = ix[4], ix[5]
+    b = ixi[CRIT]
+    lo0, r0 = ixf[LO + b], ixf[R + b]
+    d = r_b - r0
+    return (0 if d >= 0 else 2, lo_b, hi_b, lo0, d, (lo_b - lo0) * r_b)
 
 
 @njit(cache=True, inline="always")
@@ -106,10 +129,12 @@ def _tree_up(bf: np.ndarray, i: int) -> None:
     while i >= 1:
         e = min(bf[2 * i, 0], bf[2 * i + 1, 0])
         a = min(bf[2 * i, 1], bf[2 * i + 1, 1])
-        if e == bf[i, 0] and a == bf[i, 1]:
+        u = max(bf[2 * i, 2], bf[2 * i + 1, 2])
+        if e == bf[i, 0] and a == bf[i, 1] and u == bf[i, 2]:
             break  # an unchanged node leaves its ancestors unchanged
         bf[i, 0] = e
         bf[i, 1] = a
+        bf[i, 2] = u
         i >>= 1
 
 
@@ -121,12 +146,11 @@ def _bucket_of(v: float, ixf: np.ndarray, nb: int) -> int:
 
 
 @njit(cache=True, inline="always")
-def _key(a0: float, a1: float, a2: float, a3: float, b: int, ixf: np.ndarray) -> float:
-    """``A`` of the criteria ``a`` (their weighted sum without criterion ``b``, as built)."""
+def _key(a0: float, a1: float, a2: float, a3: float, ixf: np.ndarray) -> float:
+    """The key of the criteria ``a``: their normalised sum with the ranges of the build."""
     s = 0.0
     for c, v in enumerate((a0, a1, a2, a3)):
-        if c != b:
-            s += (v - ixf[LO + c]) * ixf[R + c]
+        s += (v - ixf[LO + c]) * ixf[R + c]
     return s
 
 
@@ -205,16 +229,17 @@ def ix_insert(v: int, p: int, cn: np.ndarray, ix: tuple) -> None:
         return
     st = bk[0, k]
     s = st + cnt
-    hf[s, 0] = _key(cn[v, 0], cn[v, 1], cn[v, 2], cn[v, 3], b, ixf)
+    hf[s, 0] = _key(cn[v, 0], cn[v, 1], cn[v, 2], cn[v, 3], ixf)
     hf[s, 1] = xb
     hn[0, s] = p
     hn[1, p] = s
     hn[2, p] = k
     bk[1, k] = cnt + 1
-    if _sift_up(hf, hn, st, cnt) == 0 or xb < bf[ixi[LEAVES] + k, 0]:
-        leaf = ixi[LEAVES] + k
+    leaf = ixi[LEAVES] + k
+    if _sift_up(hf, hn, st, cnt) == 0 or xb < bf[leaf, 0] or xb > bf[leaf, 2]:
         bf[leaf, 0] = min(bf[leaf, 0], xb)
         bf[leaf, 1] = hf[st, 0]
+        bf[leaf, 2] = max(bf[leaf, 2], xb)
         _tree_up(bf, leaf)
 
 
@@ -276,6 +301,7 @@ def ix_build(x: np.ndarray, count: int, lohi: np.ndarray, r0: float, r1: float, 
     for i in range(2 * leaves):
         bf[i, 0] = np.inf
         bf[i, 1] = np.inf
+        bf[i, 2] = -np.inf
     for k in range(nb):
         bk[1, k] = 0
     for i in range(count):
@@ -296,11 +322,12 @@ def ix_build(x: np.ndarray, count: int, lohi: np.ndarray, r0: float, r1: float, 
         k = hn[2, i]
         s = bk[0, k] + bk[1, k]
         bk[1, k] += 1
-        hf[s, 0] = _key(x[0, i], x[1, i], x[2, i], x[3, i], b, ixf)
+        hf[s, 0] = _key(x[0, i], x[1, i], x[2, i], x[3, i], ixf)
         hf[s, 1] = x[b, i]
         hn[0, s] = i
         hn[1, i] = s
         bf[leaves + k, 0] = min(bf[leaves + k, 0], x[b, i])
+        bf[leaves + k, 2] = max(bf[leaves + k, 2], x[b, i])
     for k in range(nb):  # Floyd's heap construction per bucket
         cnt = bk[1, k]
         for i in range((cnt >> 1) - 1, -1, -1):
@@ -310,6 +337,7 @@ def ix_build(x: np.ndarray, count: int, lohi: np.ndarray, r0: float, r1: float, 
     for i in range(leaves - 1, 0, -1):
         bf[i, 0] = min(bf[2 * i, 0], bf[2 * i + 1, 0])
         bf[i, 1] = min(bf[2 * i, 1], bf[2 * i + 1, 1])
+        bf[i, 2] = max(bf[2 * i, 2], bf[2 * i + 1, 2])
     ixi[VALID] = 1
     ixi[BUILDS] += 1
 

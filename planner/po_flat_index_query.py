@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from planner.po_flat_index import LEAVES, SHIFT_HI, SHIFT_LO, STACK, _bound
+from planner.po_flat_index import LEAVES, SHIFT_HI, SHIFT_LO, STACK, _bound, _offset, query_terms
 
 
 @njit(cache=True, inline="always")
@@ -39,7 +39,7 @@ def ix_range(b: int, lohi: np.ndarray, ix: tuple) -> None:
 
 
 @njit(cache=True, inline="always")
-def _explore(k: int, lo_b: float, r_b: float, slack: float, best: float, ncand: int, ix: tuple,
+def _explore(k: int, q: tuple, slack: float, best: float, ncand: int, ix: tuple,
              buf: np.ndarray) -> tuple[int, float]:
     """Visit bucket ``k``'s heap nodes whose sum can be within ``slack`` of the best so far (the
     smallest upper bound of a sum seen); append the slots of those that can to ``work[1]`` and
@@ -50,8 +50,8 @@ def _explore(k: int, lo_b: float, r_b: float, slack: float, best: float, ncand: 
     if cnt == 0:
         return ncand, best
     shift_lo, shift_hi = ixf[SHIFT_LO], ixf[SHIFT_HI]
-    leaf = ixi[LEAVES] + k
-    edge = (max(bf[leaf, 0], lo_b) - lo_b) * r_b + shift_lo
+    edge = _offset(bf, ixi[LEAVES] + k, q) + shift_lo
+    lo0, d, dr = q[3], q[4], q[5]
     top = 0
     work[0, 0] = 0
     while top >= 0:
@@ -60,7 +60,7 @@ def _explore(k: int, lo_b: float, r_b: float, slack: float, best: float, ncand: 
         s = st + i
         if hf[s, 0] + edge > best + slack:
             continue
-        sc = hf[s, 0] + (hf[s, 1] - lo_b) * r_b
+        sc = hf[s, 0] + (hf[s, 1] - lo0) * d - dr
         if sc + shift_lo <= best + slack:
             work[1, ncand] = s
             buf[ncand] = sc + shift_lo
@@ -77,7 +77,7 @@ def _explore(k: int, lo_b: float, r_b: float, slack: float, best: float, ncand: 
 
 
 @njit(cache=True, inline="always")
-def ix_candidates(lo_b: float, r_b: float, slack: float, ix: tuple, buf: np.ndarray) -> tuple[int, float]:
+def ix_candidates(lo_b: float, hi_b: float, r_b: float, slack: float, ix: tuple, buf: np.ndarray) -> tuple[int, float]:
     """Branch and bound over the tree of buckets (the child with the smaller bound first, nodes
     whose lower bound exceeds the best upper bound found plus ``slack`` cut): ``(candidates,
     smallest upper bound of a sum)``; the candidates' slots are in ``work[1]`` and the lower bounds
@@ -90,15 +90,16 @@ def ix_candidates(lo_b: float, r_b: float, slack: float, ix: tuple, buf: np.ndar
     ncand = 0
     top = -1
     shift_lo = ixf[SHIFT_LO]
+    q = query_terms(lo_b, hi_b, r_b, ix)
     i = 1
-    bi = _bound(bf, 1, lo_b, r_b) + shift_lo
+    bi = _bound(bf, 1, q) + shift_lo
     while True:
         if bi <= best + slack:  # false for empty nodes too (inf or nan)
             if i >= leaves:
-                ncand, best = _explore(i - leaves, lo_b, r_b, slack, best, ncand, ix, buf)
+                ncand, best = _explore(i - leaves, q, slack, best, ncand, ix, buf)
             else:  # go down the child with the smaller bound, put the other aside
                 a, c = 2 * i, 2 * i + 1
-                ba, bc = _bound(bf, a, lo_b, r_b) + shift_lo, _bound(bf, c, lo_b, r_b) + shift_lo
+                ba, bc = _bound(bf, a, q) + shift_lo, _bound(bf, c, q) + shift_lo
                 if bc < ba:
                     a, c, ba, bc = c, a, bc, ba
                 if bc <= best + slack:

@@ -169,7 +169,7 @@ def _index_select(x: np.ndarray, pord: np.ndarray, lohi: np.ndarray, r0: float, 
     candidates scored afresh as the vector pass scores, then the same filter and exact re-scoring."""
     hn, ixi, work = ix[1], ix[4], ix[6]
     b = ixi[CRIT]
-    ncand, best = ix_candidates(lohi[0, b], (r0, r1, r2, r3)[b], PRUNE_SLACK, ix, buf)
+    ncand, best = ix_candidates(lohi[0, b], lohi[1, b], (r0, r1, r2, r3)[b], PRUNE_SLACK, ix, buf)
     least = np.inf
     kept = 0
     for i in range(ncand):
