@@ -1,33 +1,35 @@
 """A score index over the flat kernel's pool (:mod:`planner.po_flat_pool`): members bucketed by one
-criterion, each bucket a binary heap on the weighted sum of the other criteria.
+criterion, each bucket a binary heap on the member's normalised sum with the ranges of the last build.
 
 The paper's normalised sum of a member is ``sum_c (x_c - lo_c) * r_c`` with ``r_c = 1 / span_c``
 over the pool's ranges. On large maps the ranges of all criteria but one barely move (on the
 1000x1000 goal map of ``benchmarks/bench_scale.py``, only the minimum of ``e`` moves often, at
 16-45 % of the expansions; the other seven ends at under 1 %: ``benchmarks/bench_score_index.py
---ranges``). A member's sum then splits into a key ``A = sum_{c != b} (x_c - lo0_c) * w0_c``, made
-at entry with the ranges of the last build, and the term ``(x_b - lo_b) * r_b`` of the one
-criterion ``b``, computed with today's range.
-The keys' error against today's other ranges is bounded for all members at once (it is linear in
-each criterion over its range: :func:`ix_ready`). The index keeps the members in buckets of
-``x_b`` (equal widths over ``x_b``'s range when built, widened by :data:`MARGIN`), each bucket a
-min-heap on ``A``, and a complete binary tree over the buckets of the smallest key and the
-smallest ``x_b`` under each node: a lower bound of every sum beneath. A branch and bound down the
-tree (the better child first) and into the heaps (:mod:`planner.po_flat_index_query`) visits
-only the nodes whose sum can be within the slack of the smallest, and hands them to
+--ranges``). A member's key ``K = sum_c (x_c - lo0_c) * r0_c`` is made at entry with the ranges of
+the last build (``lo0``, ``r0``). Its sum today differs from ``K`` by a term per criterion, linear
+in ``x_c``: for the criteria other than one, ``b``, the terms' spread over today's ranges is
+bounded for all members at once (:func:`ix_ready`); the term of ``b``,
+``(x_b - lo0_b) * (r_b - r0_b) - (lo_b - lo0_b) * r_b``, is bounded per node of the index from the
+node's smallest and largest ``x_b`` (:func:`query_terms`), so the bounds stay tight while
+``b``'s range moves. The index keeps the members in buckets of ``x_b`` (equal widths over ``x_b``'s
+range when built, widened by :data:`MARGIN`), each bucket a min-heap on ``K``, and a complete
+binary tree over the buckets of the smallest key and the smallest and largest ``x_b`` under each
+node: a lower bound of every sum beneath. A branch and bound down the tree (the better child
+first) and into the heaps (:mod:`planner.po_flat_index_query`) visits only the nodes whose sum
+can be within the slack of the smallest, and hands them to
 :func:`planner.po_flat_pool._select`, which scores them afresh and exactly as the vector pass
 would: the same choice, bit for bit.
 
-The index is built once the pool holds :data:`MIN_COUNT` members, and rebuilt when the keys'
-error spread passes :data:`DRIFT`, a bucket at either end crowds (``x_b``'s range moved past the
-margin) or the slots run out. Per expansion, with ``m`` members in ``k`` buckets:
+The index is built once the pool holds :data:`MIN_COUNT` members, and rebuilt when the other
+criteria's error spread passes :data:`DRIFT`, a bucket at either end crowds (``x_b``'s range moved
+past the margin) or the slots run out. Per expansion, with ``m`` members in ``k`` buckets:
 ``O(log k + log(m / k))`` per entry or removal, and the visited tree and heap nodes per selection
-(the buckets within about a bucket's width of the smallest sum, times the tree's depth, and their
+(the buckets whose sums come within the slack of the smallest, times the tree's depth, and their
 members that near); a rebuild costs ``O(m + k)``.
 
 Arrays (``ix`` is the tuple ``(hf, hn, bk, bf, ixi, ixf, work)``; ``n`` slots, ``B`` buckets at most):
 
-* ``hf`` (n, 2) float: per slot, the key ``A`` and the member's ``x_b`` (side by side: one cache line);
+* ``hf`` (n, 2) float: per slot, the key ``K`` and the member's ``x_b`` (side by side: one cache line);
 * ``hn`` (3, n) int: ``hn[0, slot]`` the pool position of the member in a slot; ``hn[1, p]`` the
   slot of the member at pool position ``p``, ``hn[2, p]`` its bucket (all indexed by compact
   positions, never by cells: a build touches no map-sized array);
@@ -35,9 +37,10 @@ Arrays (``ix`` is the tuple ``(hf, hn, bk, bf, ixi, ixf, work)``; ``n`` slots, `
   slots, packed at a build with room for half as many again; a full bucket moves to the end of the
   slots in use with twice the room, and when none is left the index is rebuilt); the last row is
   the search stack of :func:`planner.po_flat_index_query.ix_candidates`;
-* ``bf`` (2B, 2) float: a complete binary tree over the buckets (leaves from ``ixi[LEAVES]``): at a
-  leaf, the smallest ``x_b`` the bucket held since the build and its heap's root key (``inf`` when
-  empty); at a node, the minima of its children's (a node's pair, and two siblings, share a line);
+* ``bf`` (2B, 4) float: a complete binary tree over the buckets (leaves from ``ixi[LEAVES]``): at a
+  leaf, the smallest ``x_b`` the bucket held since the build, its heap's root key (``inf`` when
+  empty) and the largest ``x_b`` since the build; at a node, the minima and the maximum of its
+  children's (the fourth column pads a node to 32 bytes: two siblings share a cache line);
 * ``ixi``, ``ixf``: the scalars below; ``work`` (2, n) int: the search stack and the candidates.
 """
 
@@ -349,11 +352,12 @@ def ix_ready(x: np.ndarray, count: int, lohi: np.ndarray, r0: float, r1: float, 
     can select, (re)building it when the pool is large enough and it is invalid or its keys drifted.
 
     The keys were made with the ranges of the build (``lo0``, ``w0``); the sum with today's ranges
-    differs from key plus ``x_b``'s term by ``sum_{c != b} (x_c - lo_c) w_c - (x_c - lo0_c) w0_c``,
-    linear in each ``x_c`` over today's ``[lo_c, hi_c]``, so between its values at the ends: their
-    sums, ``SHIFT_LO`` and ``SHIFT_HI`` (widened by ``1e-12``), bound every member's error, and the
-    branch and bound uses them (:mod:`planner.po_flat_index_query`). A build happens when their spread exceeds
-    the drift allowed; the bucketed criterion is then the one whose range has moved most often."""
+    differs from the key by ``x_b``'s term (bounded per node: :func:`query_terms`) and
+    ``sum_{c != b} (x_c - lo_c) w_c - (x_c - lo0_c) w0_c``, linear in each ``x_c`` over today's
+    ``[lo_c, hi_c]``, so between its values at the ends: their sums, ``SHIFT_LO`` and ``SHIFT_HI``
+    (widened by ``1e-12``), bound every member's error, and the branch and bound uses them
+    (:mod:`planner.po_flat_index_query`). A build happens when their spread exceeds the drift
+    allowed; the bucketed criterion is then the one whose range has moved most often."""
     _, _, _, _, ixi, ixf, _ = ix
     if ixi[VALID] == 0 and 2 * count < ixi[MINCOUNT]:
         return False  # a small pool: not even the rates are kept (they start at half the size)

@@ -14,7 +14,9 @@ from test_search_flat import FlatOpenList
 from planner.astar_po import MODE_NORM, MODE_PO, kernel_inputs, pareto_front, reference_kernel, select
 from planner.plan import prepare
 from planner.po_flat import FlatSearch
-from planner.po_flat_index import BUILDS, CRIT, LEAVES, LO, NBUCKETS, VALID, R
+from planner.po_flat_index import BUILDS, CRIT, LEAVES, LO, NBUCKETS, VALID, R, ix_build
+from planner.po_flat_index_query import ix_candidates
+from planner.po_flat_pool import PRUNE_SLACK, SCORE_SLACK
 
 #: Options that build the index on any pool of two or more (the planner's wait for 1,024 members),
 #: rebuilt at any move of the ranges or used with keys far off (a large error bound to carry).
@@ -23,8 +25,9 @@ EAGER = ({"min_count": 2, "drift": 0.0, "per_bucket": 1}, {"min_count": 3, "drif
 
 
 def check_index(ol: FlatOpenList) -> None:
-    """A valid index holds exactly the pool, each bucket a heap on its keys, the keys the weighted
-    sums of the other criteria, and every tree node the minima of its children."""
+    """A valid index holds exactly the pool, each bucket a heap on its keys, the keys the normalised
+    sums with the ranges of the build, each leaf the range of its bucket's criterion and its root
+    key, and every tree node the minima (and the largest criterion) of its children."""
     hf, hn, bk, bf, ixi, ixf, _ = ol.ix
     if not ixi[VALID]:
         return
@@ -37,16 +40,18 @@ def check_index(ol: FlatOpenList) -> None:
         assert all(keys[(i - 1) // 2] <= keys[i] for i in range(1, cnt))
         assert bf[leaves + k, 1] == (keys[0] if cnt else np.inf)
         assert cnt == 0 or bf[leaves + k, 0] <= hf[st_:st_ + cnt, 1].min()
+        assert cnt == 0 or bf[leaves + k, 2] >= hf[st_:st_ + cnt, 1].max()
         for s in range(st_, st_ + cnt):
             p = int(hn[0, s])
             v = int(ol.pid[p])
             cells.append(v)
             assert hn[1, p] == s and hn[2, p] == k and hf[s, 1] == ol.cn[v, b]
-            want = sum((ol.cn[v, c] - ixf[LO + c]) * ixf[R + c] for c in range(4) if c != b)
+            want = sum((ol.cn[v, c] - ixf[LO + c]) * ixf[R + c] for c in range(4))
             assert hf[s, 0] == pytest.approx(want, abs=1e-12)
     assert sorted(cells) == sorted(ol.pool())
     for i in range(1, leaves):
         assert bf[i, 0] == min(bf[2 * i, 0], bf[2 * i + 1, 0]) and bf[i, 1] == min(bf[2 * i, 1], bf[2 * i + 1, 1])
+        assert bf[i, 2] == max(bf[2 * i, 2], bf[2 * i + 1, 2])
 
 
 @settings(max_examples=300, deadline=None)
@@ -126,3 +131,40 @@ def test_index_on_a_large_search_changes_nothing_and_is_used() -> None:
         a, b = fast.run_to_end(), plain.run_to_end()
         assert fast.ix[4][BUILDS] > 0 and plain.ix[4][BUILDS] == 0
         assert a[1] == b[1] and np.array_equal(a[0], b[0])
+
+
+@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("far", [3.0, -2.0])
+def test_bounds_hold_when_the_bucketed_range_moves(seed: int, far: float) -> None:
+    """Sums level to within a quarter over criterion 2 (bucketed) and ``g``, the index built by
+    hand, then the bucketed criterion's range widened (a member far beyond it enters: ``x_b``'s
+    weight shrinks, so a node's bound must take its largest ``x_b``) or narrowed (its lowest
+    members leave: the weight grows, the smallest ``x_b``): the choice is the one from scratch,
+    and the branch and bound keeps every member within the slack of the smallest sum."""
+    rng = np.random.default_rng(seed)
+    n = 400  # slots to spare: the index has room to grow a bucket
+    ol = FlatOpenList(n, MODE_NORM, min_count=10**9, drift=10.0, per_bucket=2)
+    ol.enter(0, np.array([0.0, 1.0, 1.0, 0.5]), 0)  # the ends of g; they never score low (h)
+    ol.enter(1, np.array([2.0, 1.0, 0.5, 0.5]), 1)
+    xb = np.sort(rng.random(150))
+    for i, v in enumerate(xb):  # g / 2 + x_b level to within a quarter: many buckets near the smallest
+        ol.enter(i + 2, np.array([1.0 - v + 0.5 * rng.random(), 0.5, v, 0.5]), i + 2)
+    r = [1.0 / (ol.lohi[1, c] - ol.lohi[0, c]) for c in range(3)]
+    ix_build(ol.x, ol.count, ol.lohi, r[0], r[1], r[2], 0.0, 2, ol.ix)
+    if far < 0:
+        for cell in range(2, 2 + len(xb) // 3):
+            ol.leave(cell)
+    else:
+        ol.enter(n - 1, np.array([1.9, 0.5, far, 0.5]), n - 1)
+    cells = np.flatnonzero(ol.state == 1)
+    crit = ol.cn[cells]
+    assert ol.select() == cells[select(crit, ol.order_of[cells], MODE_NORM)]  # (refreshes the ranges)
+    lo_b, hi_b = ol.lohi[0, 2], ol.lohi[1, 2]
+    r_b = 1.0 / (hi_b - lo_b)
+    assert ol.ix[4][VALID] and ol.ix[4][CRIT] == 2 and (r_b < 0.5 * r[2] if far > 0 else r_b > 1.2 * r[2])
+    span = crit.max(axis=0) - crit.min(axis=0)
+    sums = ((crit - crit.min(axis=0)) / np.where(span > 0, span, 1.0)).sum(axis=1)
+    near = set(cells[sums <= sums.min() + SCORE_SLACK].tolist())
+    ncand, _ = ix_candidates(lo_b, hi_b, r_b, PRUNE_SLACK, ol.ix, ol.buf)
+    found = {int(ol.pid[ol.ix[1][0, s]]) for s in ol.ix[6][1, :ncand]}
+    assert near <= found and len(found) < len(cells) // 4  # all the near ones, and few others
