@@ -1,11 +1,12 @@
 """The score index (:mod:`planner.po_flat_index`) against the vector scan it replaces, on the goal map.
 
 ``astar-norm`` on the 1000x1000 goal map of ``benchmarks/bench_scale.py``, the planner's flat
-kernel with the index as the planner builds it, with other thresholds, and with no index (the
+kernel with the index as the planner builds it, with other thresholds, without its prefetch of
+the selected cell's neighbourhood (:func:`planner.po_flat.flat_slice`), and with no index (the
 peer: the same kernel scanning its whole open list at every selection). Each configuration runs
 in its own process, in rounds that each start at another configuration (two searches stepped in
 turn in one process penalise the one with the larger working set); printed: the best nanoseconds
-per expansion over the expansions 0-100 k, 100 k-1 M and 1-2 M, and each against the scan's.
+per expansion over the expansions 0-100 k, 100 k-1 M, 1-2 M and 2-6 M, and each against the scan's.
 
 ``--ranges`` prints instead what the index relies on: how often each end of the open list's
 criterion ranges moves, at a few points of the search.
@@ -28,9 +29,10 @@ CONFIGS = {
     "from 384 members": {"min_count": 384},
     "drift 2e-3": {"drift": 2e-3},
     "drift 5e-5": {"drift": 5e-5},
+    "no prefetch": {"prefetch": False},
     "scan (no index)": {"min_count": 10**12},
 }
-SEGMENTS = (100_000, 1_000_000, 2_000_000)
+SEGMENTS = (100_000, 1_000_000, 2_000_000, 6_000_000)
 
 
 def one(name: str) -> list[float]:

@@ -57,6 +57,7 @@ import numpy as np
 from numba import njit
 
 from planner.astar import FOUND, NO_PATH, RUNNING
+from planner.bits import prefetch
 from planner.po_flat_front import _front_enter, _front_leave
 from planner.po_flat_index import new_index
 from planner.po_flat_pool import NCRIT, _pool_add, _pool_remove, _select
@@ -67,7 +68,7 @@ from planner.po_reference import MODE_NORM, SlicedSearch
 @njit(cache=True, _nrt=False)  # no reference counting: see the docstring
 def flat_slice(
     succ: np.ndarray, step: np.ndarray, h: np.ndarray, e: np.ndarray, s_in: np.ndarray,
-    use_solar: bool, goal: int, mode: int, g: np.ndarray, parent: np.ndarray, state: np.ndarray,
+    use_solar: bool, goal: int, mode: int, width: int, g: np.ndarray, parent: np.ndarray, state: np.ndarray,
     order_of: np.ndarray, cn: np.ndarray, pos: np.ndarray, nxt: np.ndarray, prv: np.ndarray,
     x: np.ndarray, pid: np.ndarray, pord: np.ndarray, lohi: np.ndarray, dirty: np.ndarray,
     buf: np.ndarray, tmp: np.ndarray, xbits: np.ndarray, bufbits: np.ndarray, ints: np.ndarray,
@@ -77,6 +78,9 @@ def flat_slice(
 
     ``ints = [open count, entry counter, expansions, pool count]``; the pool is the open list
     (``astar-norm``) or its front; ``xbits``, ``bufbits`` are int64 views of ``x``, ``buf``.
+    ``width``: the grid's width, or 0: with a width, the selected cell's successor row and the
+    costs and states of the rows around it are prefetched (``llvm.prefetch``) while the pool lets
+    the cell go; on large maps they are cache misses, which the pool's work then hides.
     Compiled without numba's reference counting (``_nrt=False``; it allocates nothing): with it,
     every inlined helper that takes arrays costs a few atomic increments and decrements, and the
     kernel takes 1.3-2.3x as long (``benchmarks/bench_astar_po.py``, "counted").
@@ -93,6 +97,15 @@ def flat_slice(
             status = RUNNING
             break
         q = _select(x, xbits, pid, pord, count, lohi, dirty, buf, bufbits, mode, ix)
+        if width > 0:  # the cell's successors, its cost, the rows above and below: fetched meanwhile
+            prefetch(succ, 8 * q)
+            prefetch(g, q)
+            if q >= width:
+                prefetch(g, q - width)
+                prefetch(state, q - width)
+            if q + width < n:
+                prefetch(g, q + width)
+                prefetch(state, q + width)
         if keep_front:
             count = _front_leave(q, cn, order_of, x, pid, pord, pos, count, lohi, dirty, nxt, prv, n, tmp, ix, tl)
         else:
@@ -166,6 +179,9 @@ class FlatSearch(SlicedSearch):
     tiles_from
         Front size from which the tiles (:mod:`planner.po_flat_tiles`) hold the front and answer the
         front rules' queries instead of a pass over it; the default is the planner's, tests vary it.
+    prefetch
+        Prefetch the selected cell's neighbourhood (see :func:`flat_slice`; no effect on results,
+        ``benchmarks/bench_score_index.py`` times it off).
     **index
         Options of the score index (:func:`planner.po_flat_index.new_index`: ``min_count``,
         ``drift``, ``per_bucket``); the defaults are the planner's (for the front rules no index
@@ -174,11 +190,12 @@ class FlatSearch(SlicedSearch):
 
     def __init__(self, succ: np.ndarray, step: np.ndarray, h: np.ndarray, e: np.ndarray,
                  s_in: np.ndarray, use_solar: bool, start: int, goal: int, mode: int, tiles_from: int = TILES_FROM,
-                 **index: int) -> None:
+                 prefetch: bool = True, **index: int) -> None:
         n = succ.shape[0]
         self.static = (np.ascontiguousarray(succ), np.ascontiguousarray(step, dtype=np.float64),
                        np.ascontiguousarray(h, dtype=np.float64), np.ascontiguousarray(e, dtype=np.float64),
-                       np.ascontiguousarray(s_in, dtype=np.float64), bool(use_solar), int(goal), int(mode))
+                       np.ascontiguousarray(s_in, dtype=np.float64), bool(use_solar), int(goal), int(mode),
+                       grid_width(succ) if prefetch else 0)
         self.start, self.goal = int(start), int(goal)
         self.g = np.empty(n)
         self.parent = np.empty(n, np.int64)
