@@ -63,7 +63,8 @@ def ranges() -> None:
 def main() -> None:
     """Run the configurations in rotating rounds and print the table (or the range moves)."""
     configs_main(__doc__, "benchmarks.bench_score_index", CONFIGS, one, "scan (no index)",
-                 ("0-100 k ns (/ scan)", "100 k-1 M", "1-2 M"), ("--ranges", "how often the ranges' ends move", ranges))
+                 ("0-100 k ns (/ scan)", "100 k-1 M", "1-2 M", "2-6 M"),
+                 ("--ranges", "how often the ranges' ends move", ranges))
 
 
 if __name__ == "__main__":
