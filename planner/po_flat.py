@@ -98,7 +98,7 @@ def flat_slice(
             break
         q = _select(x, xbits, pid, pord, count, lohi, dirty, buf, bufbits, mode, ix)
         if width > 0:  # the cell's successors, its cost, the rows above and below: fetched meanwhile
-            prefetch(succ, 8 * q)
+            prefetch(succ, succ.shape[1] * q)
             prefetch(g, q)
             if q >= width:
                 prefetch(g, q - width)
