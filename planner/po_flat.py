@@ -192,10 +192,11 @@ class FlatSearch(SlicedSearch):
                  s_in: np.ndarray, use_solar: bool, start: int, goal: int, mode: int, tiles_from: int = TILES_FROM,
                  prefetch: bool = True, **index: int) -> None:
         n = succ.shape[0]
+        width = grid_width(succ)
         self.static = (np.ascontiguousarray(succ), np.ascontiguousarray(step, dtype=np.float64),
                        np.ascontiguousarray(h, dtype=np.float64), np.ascontiguousarray(e, dtype=np.float64),
                        np.ascontiguousarray(s_in, dtype=np.float64), bool(use_solar), int(goal), int(mode),
-                       grid_width(succ) if prefetch else 0)
+                       width if prefetch else 0)
         self.start, self.goal = int(start), int(goal)
         self.g = np.empty(n)
         self.parent = np.empty(n, np.int64)
@@ -219,7 +220,7 @@ class FlatSearch(SlicedSearch):
         if keep_front:
             index.setdefault("min_count", FRONT_INDEX_FROM)
         self.ix = new_index(n, **index)
-        self.tl = new_tiles(n if keep_front else 1, grid_width(self.static[0]) if keep_front else 1, tiles_from)
+        self.tl = new_tiles(n if keep_front else 1, width if keep_front else 1, tiles_from)
         self.status = RUNNING
         if self.start == self.goal:
             self.status = FOUND

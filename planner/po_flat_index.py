@@ -97,12 +97,17 @@ def new_index(n: int, min_count: int = MIN_COUNT, drift: float = DRIFT, per_buck
 
 
 @njit(cache=True, inline="always")
+def key_gap(x_b: float, q: tuple) -> float:
+    """A member's sum minus its key, for its value ``x_b`` and the query terms ``q``
+    (:func:`query_terms`)."""
+    return (x_b - q[3]) * q[4] - q[5]
+
+
+@njit(cache=True, inline="always")
 def _offset(bf: np.ndarray, i: int, q: tuple) -> float:
-    """Least difference between a member's sum and its key under tree node ``i``, for the query
-    terms ``q`` (:func:`query_terms`)."""
-    col, lo_b, hi_b, lo0, d, dr = q
-    xe = min(max(bf[i, col], lo_b), hi_b)
-    return (xe - lo0) * d - dr
+    """Least difference between a member's sum and its key under tree node ``i``: :func:`key_gap` at
+    the node's end that ``q`` picks, clamped to today's range."""
+    return key_gap(min(max(bf[i, q[0]], q[1]), q[2]), q)
 
 
 @njit(cache=True, inline="always")

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from planner.po_flat_index import LEAVES, SHIFT_HI, SHIFT_LO, STACK, _bound, _offset, query_terms
+from planner.po_flat_index import LEAVES, SHIFT_HI, SHIFT_LO, STACK, _bound, _offset, key_gap, query_terms
 
 
 @njit(cache=True, inline="always")
@@ -51,7 +51,6 @@ def _explore(k: int, q: tuple, slack: float, best: float, ncand: int, ix: tuple,
         return ncand, best
     shift_lo, shift_hi = ixf[SHIFT_LO], ixf[SHIFT_HI]
     edge = _offset(bf, ixi[LEAVES] + k, q) + shift_lo
-    lo0, d, dr = q[3], q[4], q[5]
     top = 0
     work[0, 0] = 0
     while top >= 0:
@@ -60,7 +59,7 @@ def _explore(k: int, q: tuple, slack: float, best: float, ncand: int, ix: tuple,
         s = st + i
         if hf[s, 0] + edge > best + slack:
             continue
-        sc = hf[s, 0] + (hf[s, 1] - lo0) * d - dr
+        sc = hf[s, 0] + key_gap(hf[s, 1], q)
         if sc + shift_lo <= best + slack:
             work[1, ncand] = s
             buf[ncand] = sc + shift_lo

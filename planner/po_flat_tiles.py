@@ -226,7 +226,7 @@ def _visit(words: int, row: int, a0: float, a1: float, a2: float, a3: float, cn:
 @njit(cache=True)
 def tile_dominator(a0: float, a1: float, a2: float, a3: float, cn: np.ndarray, tl: tuple) -> int:
     """A front cell that dominates ``a``, or -1."""
-    return _visit(_candidates(a0, a1, a2, a3, tl, False), 0, a0, a1, a2, a3, cn, tl, tl[3])  # no output
+    return _visit(_candidates(a0, a1, a2, a3, tl, False), 0, a0, a1, a2, a3, cn, tl, tl[3])  # row 0 writes no out
 
 
 @njit(cache=True)
