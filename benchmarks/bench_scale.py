@@ -20,7 +20,9 @@ in the same run, never absolute times):
 * on the 1000x1000 map of the issue (``rng.random((1000, 1000)) < .2`` with
   ``np.random.default_rng(1)``, corners free, elevation ``2 sin(x/37) + 1.5 cos(y/53)``, 1 m cells,
   corner rule on): ``astar-norm`` and ``astar-po`` finish, and their time per expansion is at most
-  3x that of ``astar`` on the same map;
+  3x that of ``astar`` on the same map, ``astar`` timed once after every second of theirs
+  (:func:`interleaved`: the machine's speed drifts over a long search; the ratio against a single
+  ``astar`` run is printed too);
 * growth of total time with cells no worse than growth of expansions (exponent difference at most
   0.1, the noise of a shared machine);
 * ``astar-po`` / ``astar-norm`` at most 1.2 on ``mars`` at sun azimuth 70 and 250 deg (best of 5,
@@ -183,15 +185,19 @@ def main() -> None:
         return
     print("\ngoals")
     gp = prepare(goal_map(1000), corner_cutting=False)
-    goal = {a: measure(gp, a, args.time_limit) for a in ["astar", *args.goal_algorithms]}
-    base = goal["astar"]["time_s"] / goal["astar"]["expansions"]
-    for a in goal:
-        r = goal[a]
+    astar = measure(gp, "astar", args.time_limit)
+    base = astar["time_s"] / astar["expansions"]
+    print(f"  1000x1000 goal map      astar: {astar['outcome']}, {astar['expansions']} expansions, "
+          f"{astar['time_s']:.3f} s, {base * 1e9:.0f} ns/expansion")
+    for a in args.goal_algorithms:
+        r = interleaved(gp, MODE_NORM if a == "astar-norm" else MODE_PO, args.time_limit)
         per = r["time_s"] / r["expansions"]
+        ratio = per / r["astar_s_per_expansion"]
         print(f"  1000x1000 goal map {a:>10}: {r['outcome']}, {r['expansions']} expansions, {r['time_s']:.2f} s, "
-              f"{per * 1e9:.0f} ns/expansion, {per / base:.2f}x astar's" + (
-                  "" if a == "astar" else f"  -> {'met' if r['outcome'] == 'found' and per / base <= 3 else 'NOT met'}"
-                  " (finish, <= 3x)"))
+              f"{per * 1e9:.0f} ns/expansion; astar in the same stretches ({r['astar_runs']} runs) "
+              f"{r['astar_s_per_expansion'] * 1e9:.0f} ns/expansion: {ratio:.2f}x  -> "
+              f"{'met' if r['outcome'] == 'found' and ratio <= 3 else 'NOT met'} (finish, <= 3x); "
+              f"against the single astar run above {per / base:.2f}x")
     for a, mode in (("astar-norm", MODE_NORM), ("astar-po", MODE_PO)):
         if a not in args.goal_algorithms:
             continue
@@ -209,6 +215,45 @@ def main() -> None:
         ratio = t["astar-po"] / t["astar-norm"]
         print(f"  mars az {az:5.1f}: astar-po / astar-norm = {ratio:.2f}  -> {'met' if ratio <= 1.2 else 'NOT met'}"
               " (<= 1.2)")
+
+
+def interleaved(problem, mode: int, time_limit_s: float | None, slice_s: float = 1.0) -> dict:  # noqa: ANN001
+    """The paper's rule ``mode`` on the planner's kernel (as :func:`planner.plan.plan` runs it), in
+    slices of about ``slice_s`` seconds with one ``astar`` search on the same map after each: the
+    two are timed in the same stretches of the machine's time.
+
+    On this shared machine the speed of a long search drifts by 10-40 % over minutes (neighbours'
+    cache and memory traffic), more than the effects measured, and the rule's search takes minutes
+    where ``astar``'s takes milliseconds: a ratio against one ``astar`` run measures the drift too.
+    Returns the rule's search time (``time_s``), expansions and outcome (``found``, ``no path`` or
+    ``stopped`` at ``time_limit_s``) and ``astar``'s seconds per expansion over its ``astar_runs``
+    runs.
+    """
+    args = (*kernel_inputs(problem), mode)
+    FlatSearch(*args).advance(1000)  # compiled (or loaded) outside the clock
+    plan(problem, "astar")
+    t_rule = t_astar = 0.0
+    e_astar = runs = 0
+    budget = 1000
+    t0 = time.perf_counter()
+    run = FlatSearch(*args)
+    t_rule += time.perf_counter() - t0
+    done = False
+    while not done and not (time_limit_s and t_rule >= time_limit_s and runs):
+        before = run.expansions
+        t0 = time.perf_counter()
+        done, after = run.advance(budget)
+        dt = time.perf_counter() - t0
+        t_rule += dt
+        a = plan(problem, "astar")
+        t_astar += a.time_s
+        e_astar += a.expansions
+        runs += 1
+        if dt > 0 and after > before:  # next slice: about slice_s seconds
+            budget = max(1000, int((after - before) * slice_s / dt))
+    outcome = ("found" if len(run.path()) else "no path") if done else "stopped"
+    return {"time_s": t_rule, "expansions": run.expansions, "outcome": outcome,
+            "astar_s_per_expansion": t_astar / max(e_astar, 1), "astar_runs": runs}
 
 
 def first_expansions(problem, mode: int, n: int) -> float:  # noqa: ANN001

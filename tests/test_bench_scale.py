@@ -21,3 +21,18 @@ def test_goal_map_is_the_issues() -> None:
 def test_exponent_is_the_log_log_slope() -> None:
     cells = [1e4, 6.25e4, 2.5e5, 1e6]
     assert exponent(cells, [3 * c**1.5 for c in cells]) == pytest.approx(1.5)
+
+
+def test_interleaved_times_the_planners_search_beside_astar() -> None:
+    from benchmarks.bench_scale import interleaved
+    from planner.astar_po import MODE_NORM
+    from planner.plan import plan, prepare
+
+    gp = prepare(goal_map(40), corner_cutting=False)
+    whole = plan(gp, "astar-norm")
+    r = interleaved(gp, MODE_NORM, None, slice_s=1e-4)
+    assert r["outcome"] == "found" and r["expansions"] == whole.expansions
+    assert r["astar_runs"] >= 1 and r["astar_s_per_expansion"] > 0
+    big = prepare(goal_map(100), corner_cutting=False)
+    stopped = interleaved(big, MODE_NORM, 1e-9)  # one slice of 1,000 expansions, then the limit
+    assert stopped["outcome"] == "stopped" and stopped["astar_runs"] == 1 and stopped["expansions"] == 1000
