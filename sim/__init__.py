@@ -9,6 +9,10 @@ never imports this package.
 
 from pathlib import Path
 
+from planner.jit_cache import install as _install_cache_stamps
+
+_install_cache_stamps(Path(__file__).parent, ("planner", "sim"))  # before any kernel is decorated
+
 #: Repository root when running from a source checkout (``models/`` and ``logs/`` beside ``sim/``).
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
 

@@ -1,0 +1,155 @@
+"""Freshness of the numba caches of this project's kernels: a cached kernel is reused only while its
+own source file and every project module it imports, directly or through others, are unchanged.
+
+numba stamps a cache entry (``cache=True``) with the hash of the function's own file only. A
+kernel compiles the helpers it inlines or calls from other modules into its own code, so after
+such a module changes (an edit, or ``git pull`` on an editable install) the kernel's cache still
+looks fresh and the old helper keeps running, silently (numba's documentation says that changes
+in other files are not tracked). Here the stamp of a project function is instead a hash of the
+source files of its module's import closure within the project's packages (:func:`source_stamp`):
+any change there compiles the kernel again, once.
+
+:func:`install` adds cache locators to numba that do this for the functions of the packages it is
+given, in the places numba would use (``NUMBA_CACHE_DIR``, the package's ``__pycache__``, the
+user-wide cache), and leaves every other function to numba's own locators. The closure is read
+from the import statements of the sources (``from planner.x import``, ``import planner.x``, also
+inside functions), so it can only over-approximate what a kernel uses.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import re
+from pathlib import Path
+
+from numba.core import caching
+
+_IMPORT = re.compile(r"^\s*(?:from\s+([A-Za-z_][\w.]*)\s+import\s+([^#\n]+)|import\s+([^#\n]+))", re.MULTILINE)
+
+#: Claimed package folders (resolved) and the package names their closures follow.
+_CLAIMS: dict[Path, tuple[Path, tuple[str, ...]]] = {}
+
+
+def module_file(name: str, root: Path) -> Path | None:
+    """Source file of the module ``name`` (dotted) under ``root``: ``a/b.py`` or ``a/b/__init__.py``."""
+    base = root.joinpath(*name.split("."))
+    for p in (base.with_suffix(".py"), base / "__init__.py"):
+        if p.is_file():
+            return p
+    return None
+
+
+def imported_modules(source: str, packages: tuple[str, ...]) -> set[str]:
+    """Names of the modules of ``packages`` that ``source`` imports (``from a.b import c`` gives
+    ``a.b`` and ``a.b.c``, which may be a module; names that are not files are dropped later)."""
+    found: set[str] = set()
+    for frm, names, plain in _IMPORT.findall(source):
+        if frm:
+            if frm.split(".")[0] not in packages:
+                continue
+            found.add(frm)
+            for part in names.strip("() \\").split(","):
+                word = part.strip().split(" ")[0].strip("()")
+                if word.isidentifier():
+                    found.add(f"{frm}.{word}")
+        else:
+            for part in plain.split(","):
+                word = part.strip().split(" ")[0]
+                if word.split(".")[0] in packages:
+                    found.add(word)
+    return found
+
+
+def closure(path: Path, root: Path, packages: tuple[str, ...]) -> list[Path]:
+    """Source files of ``path`` and of every module of ``packages`` it imports, directly or not
+    (with each package's ``__init__.py`` on the way), sorted."""
+    seen: set[Path] = set()
+    todo = [path.resolve()]
+    while todo:
+        p = todo.pop()
+        if p in seen:
+            continue
+        seen.add(p)
+        for name in imported_modules(p.read_text(encoding="utf-8", errors="replace"), packages):
+            parts = name.split(".")
+            for k in range(1, len(parts) + 1):  # a.b.c imports a and a.b first
+                f = module_file(".".join(parts[:k]), root)
+                if f is not None and f.resolve() not in seen:
+                    todo.append(f.resolve())
+    return sorted(seen)
+
+
+@functools.cache
+def source_stamp(path: Path, root: Path, packages: tuple[str, ...]) -> str:
+    """Hash of the contents (and the paths relative to ``root``) of :func:`closure`."""
+    h = hashlib.sha256()
+    for f in closure(path, root, packages):
+        h.update(str(f.relative_to(root) if f.is_relative_to(root) else f).encode())
+        h.update(b"\0")
+        h.update(f.read_bytes())
+        h.update(b"\0")
+    return h.hexdigest()
+
+
+def _claim(py_file: str) -> tuple[Path, tuple[str, ...]] | None:
+    """``(root, packages followed)`` when ``py_file`` belongs to a claimed package, else ``None``."""
+    try:
+        p = Path(py_file).resolve()
+    except OSError:
+        return None
+    for folder, claim in _CLAIMS.items():
+        if p.is_relative_to(folder):
+            return claim
+    return None
+
+
+def _locator_class(name: str) -> type:
+    """numba's locator class ``name`` (public from numba 0.62 on, with a leading ``_`` before)."""
+    cls = getattr(caching, name, None) or getattr(caching, "_" + name)
+    return cls
+
+
+class _ClosureStamp:
+    """Mixin: a claimed function's stamp is :func:`source_stamp` of its file; other files are left
+    to numba's locators (``from_function`` returns ``None``)."""
+
+    _py_file: str
+
+    def get_source_stamp(self) -> str:  # noqa: D102 - numba's interface
+        claim = _claim(self._py_file)
+        assert claim is not None
+        return source_stamp(Path(self._py_file).resolve(), *claim)
+
+    @classmethod
+    def from_function(cls, py_func, py_file):  # noqa: ANN001, ANN206, D102 - numba's interface
+        if _claim(py_file) is None:
+            return None
+        return super().from_function(py_func, py_file)
+
+
+class UserProvidedLocator(_ClosureStamp, _locator_class("UserProvidedCacheLocator")):
+    """``NUMBA_CACHE_DIR``, when set, with the closure's stamp."""
+
+
+class InTreeLocator(_ClosureStamp, _locator_class("InTreeCacheLocator")):
+    """The package's ``__pycache__``, with the closure's stamp."""
+
+
+class UserWideLocator(_ClosureStamp, _locator_class("UserWideCacheLocator")):
+    """The user-wide numba cache (a package folder that is not writable), with the closure's stamp."""
+
+
+LOCATORS = (UserProvidedLocator, InTreeLocator, UserWideLocator)
+
+
+def install(package_dir: Path, follow: tuple[str, ...]) -> None:
+    """Stamp the cached numba functions of the package in ``package_dir`` with the hash of their
+    import closure over the packages ``follow`` (siblings of ``package_dir``); call it before the
+    package's modules are imported (numba picks a function's locator when it is decorated)."""
+    folder = Path(package_dir).resolve()
+    _CLAIMS[folder] = (folder.parent, tuple(follow))
+    impl = _locator_class("CacheImpl")
+    current = list(impl._locator_classes)
+    if current[: len(LOCATORS)] != list(LOCATORS):
+        impl._locator_classes = [*LOCATORS, *(c for c in current if c not in LOCATORS)]
