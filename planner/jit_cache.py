@@ -31,12 +31,14 @@ _IMPORT = re.compile(r"^\s*(?:from\s+([A-Za-z_][\w.]*)\s+import\s+([^#\n]+)|impo
 _CLAIMS: dict[Path, tuple[Path, tuple[str, ...]]] = {}
 
 
+@functools.cache
 def module_file(name: str, root: Path) -> Path | None:
-    """Source file of the module ``name`` (dotted) under ``root``: ``a/b.py`` or ``a/b/__init__.py``."""
+    """Source file of the module ``name`` (dotted) under ``root``: ``a/b.py`` or ``a/b/__init__.py``
+    (resolved), or ``None``."""
     base = root.joinpath(*name.split("."))
     for p in (base.with_suffix(".py"), base / "__init__.py"):
         if p.is_file():
-            return p
+            return p.resolve()
     return None
 
 
@@ -61,35 +63,49 @@ def imported_modules(source: str, packages: tuple[str, ...]) -> set[str]:
     return found
 
 
+@functools.cache
+def _direct(path: Path, root: Path, packages: tuple[str, ...]) -> tuple[Path, ...]:
+    """Files of the modules ``path`` imports directly (with the packages on the way: ``a.b.c``
+    imports ``a`` and ``a.b`` first)."""
+    files: set[Path] = set()
+    for name in imported_modules(path.read_text(encoding="utf-8", errors="replace"), packages):
+        parts = name.split(".")
+        for k in range(1, len(parts) + 1):
+            f = module_file(".".join(parts[:k]), root)
+            if f is not None:
+                files.add(f)
+    return tuple(sorted(files))
+
+
 def closure(path: Path, root: Path, packages: tuple[str, ...]) -> list[Path]:
-    """Source files of ``path`` and of every module of ``packages`` it imports, directly or not
-    (with each package's ``__init__.py`` on the way), sorted."""
+    """Source files of ``path`` and of every module of ``packages`` it imports, directly or not, sorted."""
     seen: set[Path] = set()
     todo = [path.resolve()]
     while todo:
         p = todo.pop()
-        if p in seen:
-            continue
-        seen.add(p)
-        for name in imported_modules(p.read_text(encoding="utf-8", errors="replace"), packages):
-            parts = name.split(".")
-            for k in range(1, len(parts) + 1):  # a.b.c imports a and a.b first
-                f = module_file(".".join(parts[:k]), root)
-                if f is not None and f.resolve() not in seen:
-                    todo.append(f.resolve())
-    return sorted(seen)
+        if p not in seen:
+            seen.add(p)
+            todo.extend(f for f in _direct(p, root, packages) if f not in seen)
+    return sorted(seen, key=str)
+
+
+@functools.cache
+def _file_entry(path: Path, root: Path) -> bytes:
+    """Hash of a source file's path relative to ``root`` and its contents."""
+    name = str(path.relative_to(root) if path.is_relative_to(root) else path)
+    return hashlib.sha256(name.encode() + b"\0" + path.read_bytes()).digest()
 
 
 @functools.cache
 def source_stamp(path: Path, root: Path, packages: tuple[str, ...]) -> str:
     """Hash of the contents (and the paths relative to ``root``) of :func:`closure`."""
-    h = hashlib.sha256()
-    for f in closure(path, root, packages):
-        h.update(str(f.relative_to(root) if f.is_relative_to(root) else f).encode())
-        h.update(b"\0")
-        h.update(f.read_bytes())
-        h.update(b"\0")
-    return h.hexdigest()
+    return hashlib.sha256(b"".join(sorted(_file_entry(f, root) for f in closure(path, root, packages)))).hexdigest()
+
+
+def forget() -> None:
+    """Drop what was read of the sources (they are read once per process; tests edit them)."""
+    for f in (module_file, _direct, _file_entry, source_stamp):
+        f.cache_clear()
 
 
 def _claim(py_file: str) -> tuple[Path, tuple[str, ...]] | None:

@@ -32,10 +32,10 @@ def test_closure_and_stamp_follow_imports_through_modules(tmp_path: Path) -> Non
     assert names == ["__init__.py", "a.py", "b.py", "c.py"]
     s0 = source_stamp(a, tmp_path, ("pkg",))
     (tmp_path / "pkg" / "d.py").write_text("y = 2\n")  # not imported by a
-    source_stamp.cache_clear()
+    jit_cache.forget()
     assert source_stamp(a, tmp_path, ("pkg",)) == s0
     (tmp_path / "pkg" / "c.py").write_text("x = 2\n")  # imported through b
-    source_stamp.cache_clear()
+    jit_cache.forget()
     assert source_stamp(a, tmp_path, ("pkg",)) != s0
 
 
