@@ -20,9 +20,11 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import logging
 import re
 from pathlib import Path
 
+import numba
 from numba.core import caching
 
 _IMPORT = re.compile(r"^\s*(?:from\s+([A-Za-z_][\w.]*)\s+import\s+([^#\n]+)|import\s+([^#\n]+))", re.MULTILINE)
@@ -120,10 +122,9 @@ def _claim(py_file: str) -> tuple[Path, tuple[str, ...]] | None:
     return None
 
 
-def _locator_class(name: str) -> type:
-    """numba's locator class ``name`` (public from numba 0.62 on, with a leading ``_`` before)."""
-    cls = getattr(caching, name, None) or getattr(caching, "_" + name)
-    return cls
+def _numba_class(name: str) -> type | None:
+    """numba's caching class ``name`` (public from numba 0.62 on, with a leading ``_`` before), or ``None``."""
+    return getattr(caching, name, None) or getattr(caching, "_" + name, None)
 
 
 class _ClosureStamp:
@@ -144,28 +145,40 @@ class _ClosureStamp:
         return super().from_function(py_func, py_file)
 
 
-class UserProvidedLocator(_ClosureStamp, _locator_class("UserProvidedCacheLocator")):
-    """``NUMBA_CACHE_DIR``, when set, with the closure's stamp."""
+def _make_locators() -> tuple[type, ...]:
+    """numba's three file-backed locators with the closure's stamp, in numba's order:
+    ``NUMBA_CACHE_DIR`` when set, the package's ``__pycache__``, the user-wide cache (a package
+    folder that is not writable); ``()`` when this numba lacks one of them."""
+    made = []
+    for name in ("UserProvidedCacheLocator", "InTreeCacheLocator", "UserWideCacheLocator"):
+        base = _numba_class(name)
+        if base is None:
+            return ()
+        made.append(type(name.replace("CacheLocator", "Locator"), (_ClosureStamp, base),
+                         {"__doc__": f"numba's ``{name}`` with the stamp of :func:`source_stamp`."}))
+    return tuple(made)
 
 
-class InTreeLocator(_ClosureStamp, _locator_class("InTreeCacheLocator")):
-    """The package's ``__pycache__``, with the closure's stamp."""
+LOCATORS = _make_locators()
 
 
-class UserWideLocator(_ClosureStamp, _locator_class("UserWideCacheLocator")):
-    """The user-wide numba cache (a package folder that is not writable), with the closure's stamp."""
-
-
-LOCATORS = (UserProvidedLocator, InTreeLocator, UserWideLocator)
-
-
-def install(package_dir: Path, follow: tuple[str, ...]) -> None:
+def install(package_dir: Path, follow: tuple[str, ...]) -> bool:
     """Stamp the cached numba functions of the package in ``package_dir`` with the hash of their
     import closure over the packages ``follow`` (siblings of ``package_dir``); call it before the
-    package's modules are imported (numba picks a function's locator when it is decorated)."""
+    package's modules are imported (numba picks a function's locator when it is decorated).
+
+    Returns False, with a logged warning, when this numba's caching has not the shape this module
+    knows (then numba's own stamps apply: clear ``__pycache__/*.nb[ic]`` after changing a helper).
+    """
     folder = Path(package_dir).resolve()
+    impl = _numba_class("CacheImpl")
+    current = getattr(impl, "_locator_classes", None)
+    if not LOCATORS or not isinstance(current, list):
+        logging.getLogger(__name__).warning(
+            "numba %s: no cache stamps over import closures; after changing a helper module, delete "
+            "__pycache__/*.nbi and *.nbc", numba.__version__)
+        return False
     _CLAIMS[folder] = (folder.parent, tuple(follow))
-    impl = _locator_class("CacheImpl")
-    current = list(impl._locator_classes)
     if current[: len(LOCATORS)] != list(LOCATORS):
         impl._locator_classes = [*LOCATORS, *(c for c in current if c not in LOCATORS)]
+    return True

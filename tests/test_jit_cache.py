@@ -79,3 +79,11 @@ def test_a_cached_kernel_is_compiled_again_when_an_inlined_helper_changes(tmp_pa
         "from numba import njit\n\n@njit(inline='always')\ndef h(x):\n    return x + 10\n")
     assert run() == (11, 0)  # the helper changed: compiled again
     assert run() == (11, 1)
+
+
+def test_an_unknown_numba_caching_leaves_numbas_stamps_with_a_warning(monkeypatch, tmp_path: Path, caplog) -> None:  # noqa: ANN001
+    monkeypatch.setattr(jit_cache, "LOCATORS", ())
+    claims = dict(jit_cache._CLAIMS)
+    with caplog.at_level("WARNING", logger="planner.jit_cache"):
+        assert jit_cache.install(tmp_path, ("pkg",)) is False
+    assert jit_cache._CLAIMS == claims and "no cache stamps over import closures" in caplog.text
