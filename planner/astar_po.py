@@ -92,6 +92,7 @@ from planner.po_reference import (
     MODE_NORM,
     MODE_PO,
     SlicedSearch,
+    kernel_arrays,
     pareto_front,
     reference_kernel,
     select,
@@ -197,10 +198,7 @@ class PaperSearch(SlicedSearch):
         n = succ.shape[0]
         self.width = int(width)
         height = n // self.width
-        self.static = (np.ascontiguousarray(succ), np.ascontiguousarray(step, dtype=np.float64),
-                       np.ascontiguousarray(h, dtype=np.float64), np.ascontiguousarray(e, dtype=np.float64),
-                       np.ascontiguousarray(s_in, dtype=np.float64), bool(use_solar), int(goal), int(mode),
-                       self.width)
+        self.static = (*kernel_arrays(succ, step, h, e, s_in), bool(use_solar), int(goal), int(mode), self.width)
         rect, links, leaf_of = _tree(height, self.width)
         k = 4 if use_solar else 3
         kk = k + 1  # column k: g + h (see _bound)
@@ -289,8 +287,8 @@ def kernel_inputs(problem: SearchProblem) -> tuple:
     """The kernels' inputs for ``problem``, the rule's mode aside: ``(succ, step, h, e, s_in,
     use_solar, start, goal)`` (:class:`planner.po_flat.FlatSearch`, :func:`reference_kernel`, ...)."""
     h, e, s_in, use_solar = criteria_layers(problem)
-    return (problem.tables.succ, step_lengths_m(problem.scenario.costmap.cell_size_m), h, e, s_in, use_solar,
-            problem.start_index, problem.goal_index)
+    arrays = kernel_arrays(problem.tables.succ, step_lengths_m(problem.scenario.costmap.cell_size_m), h, e, s_in)
+    return (*arrays, use_solar, problem.start_index, problem.goal_index)
 
 
 #: Kernels of the paper's searches: ``flat`` (:mod:`planner.po_flat`, vector scans of the open list

@@ -31,7 +31,7 @@ def front_on_graph(succ: np.ndarray, costs: Sequence[np.ndarray], start: int, go
     the kernel's ``(g1, g2)`` of each solution label (the path's move costs summed from the start).
     """
     mosearch._warm()
-    succ = np.ascontiguousarray(succ, dtype=np.int32)
+    succ = mosearch.successor_array(succ)
     costs = [np.ascontiguousarray(c, dtype=np.float64) for c in costs]
     boa = len(costs) == 2
     if max_labels is None:

@@ -72,6 +72,7 @@ from planner.ltmoa_kernel import ltmoa_kernel
 from planner.objectives import OBJECTIVE_NAMES, MoveTables, path_objectives
 from planner.pareto import hypervolume, nondominated_mask, reference_point
 from planner.problem import SearchOutput, SearchProblem
+from planner.readonly import readonly
 
 #: Share of the available memory (``MemAvailable``) the search state may take by default
 #: (``--memory-fraction``); see :func:`label_bytes`.
@@ -122,6 +123,12 @@ def _unwind(sols, st, par):  # noqa: ANN001, ANN202
 # ----------------------------------------------------------------------------- Python side
 
 
+def successor_array(succ: np.ndarray) -> np.ndarray:
+    """``succ`` as the kernels take it: contiguous ``int32``, read-only (:mod:`planner.readonly`:
+    one compiled version of each kernel, whether the table is the planner's or one built here)."""
+    return readonly(np.ascontiguousarray(succ, dtype=np.int32))
+
+
 def backward_heuristics(succ: np.ndarray, costs: Sequence[np.ndarray], goal: int) -> np.ndarray:
     """Exact cost-to-goal of every cell for each objective (``inf`` where the goal is unreachable).
 
@@ -133,7 +140,7 @@ def backward_heuristics(succ: np.ndarray, costs: Sequence[np.ndarray], goal: int
     numpy.ndarray
         ``(len(costs), n)`` float array.
     """
-    succ = np.ascontiguousarray(succ, dtype=np.int32)
+    succ = successor_array(succ)
     ptr, src, move, stride = reverse_moves(succ)
     out = np.empty((len(costs), succ.shape[0]))
     for j, c in enumerate(costs):
@@ -184,7 +191,7 @@ def tolerances(costs: Sequence[np.ndarray], succ: np.ndarray, shape: tuple[int, 
 
     With ``check``, raise ``InputError`` when a move has a negative cost (the searches need none).
     """
-    succ = np.ascontiguousarray(succ, dtype=np.int32)
+    succ = successor_array(succ)
     out = []
     for c in costs:
         lo, biggest = _cost_range(succ, np.ascontiguousarray(c, dtype=np.float64))
@@ -245,7 +252,7 @@ def _warm() -> None:
         return
     from planner.grid import neighbour_table
 
-    succ = np.ascontiguousarray(neighbour_table(np.ones((2, 2), dtype=bool)), dtype=np.int32).copy()
+    succ = successor_array(neighbour_table(np.ones((2, 2), dtype=bool)))
     c = np.ones((4, 8))
     h = backward_heuristics(succ, [c], 3)[0] + tolerances([c], succ, (2, 2))[0]
     status, sols, st, par, *_ = boa_kernel(succ, c, c, h, h, 0, 3, 1e-9, 0.0, 100)
@@ -293,6 +300,7 @@ def run_kernel(succ: np.ndarray, costs: Sequence[np.ndarray], heur: np.ndarray, 
     peak open rows)."""
     if not np.isfinite(heur[0, start]):
         return STATUS_OK, np.zeros(0, np.int32), None, None, 0, 0, 0
+    succ = successor_array(succ)
     if boa:
         return boa_kernel(succ, costs[0], costs[1], heur[0], heur[1], start, goal, tol[1], eps, int(max_labels))[:7]
     out = ltmoa_kernel(succ, np.stack(costs), np.ascontiguousarray(heur), start, goal, tol, eps, int(max_labels))

@@ -62,7 +62,7 @@ from planner.po_flat_front import _front_enter, _front_leave
 from planner.po_flat_index import new_index
 from planner.po_flat_pool import NCRIT, _pool_add, _pool_remove, _select
 from planner.po_flat_tiles import TILES_FROM, grid_width, new_tiles
-from planner.po_reference import MODE_NORM, SlicedSearch
+from planner.po_reference import MODE_NORM, SlicedSearch, kernel_arrays
 
 
 @njit(cache=True, _nrt=False)  # no reference counting: see the docstring
@@ -193,9 +193,7 @@ class FlatSearch(SlicedSearch):
                  prefetch: bool = True, **index: int) -> None:
         n = succ.shape[0]
         width = grid_width(succ)
-        self.static = (np.ascontiguousarray(succ), np.ascontiguousarray(step, dtype=np.float64),
-                       np.ascontiguousarray(h, dtype=np.float64), np.ascontiguousarray(e, dtype=np.float64),
-                       np.ascontiguousarray(s_in, dtype=np.float64), bool(use_solar), int(goal), int(mode),
+        self.static = (*kernel_arrays(succ, step, h, e, s_in), bool(use_solar), int(goal), int(mode),
                        width if prefetch else 0)
         self.start, self.goal = int(start), int(goal)
         self.g = np.empty(n)

@@ -9,11 +9,21 @@ from numba import njit
 
 from planner.astar import FOUND, RUNNING, trace_back
 from planner.pareto import dominates_kernel
+from planner.readonly import readonly
 
 MODE_NORM = 0
 MODE_PO = 1
 MODE_MATLAB = 2
 
+
+
+def kernel_arrays(succ: np.ndarray, step: np.ndarray, h: np.ndarray, e: np.ndarray,
+                  s_in: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The map's inputs of the paper's kernels in the one form they are compiled for: contiguous,
+    ``float64`` costs, read-only (:mod:`planner.readonly`)."""
+    return (readonly(np.ascontiguousarray(succ)), readonly(np.ascontiguousarray(step, dtype=np.float64)),
+            readonly(np.ascontiguousarray(h, dtype=np.float64)), readonly(np.ascontiguousarray(e, dtype=np.float64)),
+            readonly(np.ascontiguousarray(s_in, dtype=np.float64)))
 
 
 class SlicedSearch:

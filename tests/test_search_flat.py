@@ -37,6 +37,7 @@ from planner.po_flat_front import (
 from planner.po_flat_index import new_index
 from planner.po_flat_pool import NCRIT, _pool_add, _pool_remove, _select
 from planner.po_flat_tiles import new_tiles
+from planner.po_reference import kernel_arrays
 
 
 class FlatOpenList:
@@ -199,7 +200,7 @@ def test_spans_too_small_to_invert_fall_back_to_exact_scores() -> None:
         n = rows * cols
         h = rng.integers(0, 3, n).astype(float)
         e = rng.integers(0, 2, n) * 1e-310
-        args = (succ, np.ones(8), h, e, np.zeros((n, 8)), False, 0, n - 1)
+        args = (*kernel_arrays(succ, np.ones(8), h, e, np.zeros((n, 8))), False, 0, n - 1)
         for mode in (MODE_NORM, MODE_PO):
             ref, flat = reference_kernel(*args, mode, False), flat_kernel(*args, mode)
             assert flat[1] == ref[1] and np.array_equal(flat[0], ref[0])
