@@ -32,7 +32,7 @@ def front_on_graph(succ: np.ndarray, costs: Sequence[np.ndarray], start: int, go
     """
     mosearch._warm()
     succ = mosearch.successor_array(succ)
-    costs = [np.ascontiguousarray(c, dtype=np.float64) for c in costs]
+    costs = [mosearch.cost_array(c) for c in costs]
     boa = len(costs) == 2
     if max_labels is None:
         max_labels = mosearch.default_max_labels(len(costs), boa)

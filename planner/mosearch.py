@@ -129,6 +129,12 @@ def successor_array(succ: np.ndarray) -> np.ndarray:
     return readonly(np.ascontiguousarray(succ, dtype=np.int32))
 
 
+def cost_array(c: np.ndarray) -> np.ndarray:
+    """A per-move cost table as the kernels take it: contiguous ``float64``, read-only (the
+    planner's tables are; a warm-up's or a lattice's are not)."""
+    return readonly(np.ascontiguousarray(c, dtype=np.float64))
+
+
 def backward_heuristics(succ: np.ndarray, costs: Sequence[np.ndarray], goal: int) -> np.ndarray:
     """Exact cost-to-goal of every cell for each objective (``inf`` where the goal is unreachable).
 
@@ -144,7 +150,7 @@ def backward_heuristics(succ: np.ndarray, costs: Sequence[np.ndarray], goal: int
     ptr, src, move, stride = reverse_moves(succ)
     out = np.empty((len(costs), succ.shape[0]))
     for j, c in enumerate(costs):
-        out[j] = backward_dijkstra(ptr, src, move, np.ascontiguousarray(c, dtype=np.float64), int(goal), stride)
+        out[j] = backward_dijkstra(ptr, src, move, cost_array(c), int(goal), stride)
     return out
 
 
@@ -194,7 +200,7 @@ def tolerances(costs: Sequence[np.ndarray], succ: np.ndarray, shape: tuple[int, 
     succ = successor_array(succ)
     out = []
     for c in costs:
-        lo, biggest = _cost_range(succ, np.ascontiguousarray(c, dtype=np.float64))
+        lo, biggest = _cost_range(succ, cost_array(c))
         if check and lo < 0:
             raise InputError("pareto needs non-negative move costs (switch regeneration off for energy)")
         out.append(REL_TOL * max(1.0, biggest * (shape[0] + shape[1])))
@@ -253,7 +259,7 @@ def _warm() -> None:
     from planner.grid import neighbour_table
 
     succ = successor_array(neighbour_table(np.ones((2, 2), dtype=bool)))
-    c = np.ones((4, 8))
+    c = cost_array(np.ones((4, 8)))
     h = backward_heuristics(succ, [c], 3)[0] + tolerances([c], succ, (2, 2))[0]
     status, sols, st, par, *_ = boa_kernel(succ, c, c, h, h, 0, 3, 1e-9, 0.0, 100)
     _unwind(sols, st, par)
@@ -302,7 +308,8 @@ def run_kernel(succ: np.ndarray, costs: Sequence[np.ndarray], heur: np.ndarray, 
         return STATUS_OK, np.zeros(0, np.int32), None, None, 0, 0, 0
     succ = successor_array(succ)
     if boa:
-        return boa_kernel(succ, costs[0], costs[1], heur[0], heur[1], start, goal, tol[1], eps, int(max_labels))[:7]
+        return boa_kernel(succ, cost_array(costs[0]), cost_array(costs[1]), heur[0], heur[1], start, goal, tol[1], eps,
+                          int(max_labels))[:7]
     out = ltmoa_kernel(succ, np.stack(costs), np.ascontiguousarray(heur), start, goal, tol, eps, int(max_labels))
     return (*out, -1)
 
