@@ -16,7 +16,6 @@ MODE_PO = 1
 MODE_MATLAB = 2
 
 
-
 def kernel_arrays(succ: np.ndarray, step: np.ndarray, h: np.ndarray, e: np.ndarray,
                   s_in: np.ndarray) -> tuple[np.ndarray, ...]:
     """The map's inputs of the paper's kernels in the one form they are compiled for: contiguous,
