@@ -27,7 +27,8 @@ from pathlib import Path
 import numba
 from numba.core import caching
 
-_IMPORT = re.compile(r"^\s*(?:from\s+([A-Za-z_][\w.]*)\s+import\s+([^#\n]+)|import\s+([^#\n]+))", re.MULTILINE)
+_IMPORT = re.compile(r"^\s*(?:from\s+([A-Za-z_][\w.]*)\s+import\s+(\([^)]*\)|[^#\n]+)|import\s+([^#\n]+))",
+                     re.MULTILINE)
 
 #: Claimed package folders (resolved) and the package names their closures follow.
 _CLAIMS: dict[Path, tuple[Path, tuple[str, ...]]] = {}
@@ -53,7 +54,7 @@ def imported_modules(source: str, packages: tuple[str, ...]) -> set[str]:
             if frm.split(".")[0] not in packages:
                 continue
             found.add(frm)
-            for part in names.strip("() \\").split(","):
+            for part in re.sub(r"#[^\n]*", "", names).strip("() \\\n").split(","):
                 word = part.strip().split(" ")[0].strip("()")
                 if word.isidentifier():
                     found.add(f"{frm}.{word}")

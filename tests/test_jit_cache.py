@@ -19,8 +19,10 @@ def _tree(root: Path, files: dict[str, str]) -> None:
 
 def test_imports_of_the_followed_packages_only() -> None:
     src = ("import numpy as np\nfrom pkg.b import f, g as h\nimport pkg.c, os\n"
-           "def x():\n    from pkg import d  # inside a function too\n")
-    assert imported_modules(src, ("pkg",)) == {"pkg.b", "pkg.b.f", "pkg.b.g", "pkg.c", "pkg", "pkg.d"}
+           "def x():\n    from pkg import d  # inside a function too\n"
+           "from pkg.e import (\n    u,  # a comment\n    v as w,\n)\n")
+    assert imported_modules(src, ("pkg",)) == {"pkg.b", "pkg.b.f", "pkg.b.g", "pkg.c", "pkg", "pkg.d",
+                                               "pkg.e", "pkg.e.u", "pkg.e.v"}
 
 
 def test_closure_and_stamp_follow_imports_through_modules(tmp_path: Path) -> None:
