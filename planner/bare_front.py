@@ -15,6 +15,7 @@ from planner.backward_kernel import backward_dijkstra, reverse_moves_max
 from planner.boa_kernel import boa_kernel
 from planner.errors import FrontTooLarge
 from planner.label_heap import BOA_ROW, STATUS_OK
+from planner.readonly import readonly
 
 
 def front_on_graph(succ: np.ndarray, costs: Sequence[np.ndarray], start: int, goal: int,
@@ -31,8 +32,8 @@ def front_on_graph(succ: np.ndarray, costs: Sequence[np.ndarray], start: int, go
     the kernel's ``(g1, g2)`` of each solution label (the path's move costs summed from the start).
     """
     mosearch._warm()
-    succ = mosearch.successor_array(succ)
-    costs = [mosearch.cost_array(c) for c in costs]
+    succ = readonly(succ, np.int32)
+    costs = [readonly(c, np.float64) for c in costs]
     boa = len(costs) == 2
     if max_labels is None:
         max_labels = mosearch.default_max_labels(len(costs), boa)

@@ -123,18 +123,6 @@ def _unwind(sols, st, par):  # noqa: ANN001, ANN202
 # ----------------------------------------------------------------------------- Python side
 
 
-def successor_array(succ: np.ndarray) -> np.ndarray:
-    """``succ`` as the kernels take it: contiguous ``int32``, read-only (:mod:`planner.readonly`:
-    one compiled version of each kernel, whether the table is the planner's or one built here)."""
-    return readonly(np.ascontiguousarray(succ, dtype=np.int32))
-
-
-def cost_array(c: np.ndarray) -> np.ndarray:
-    """A per-move cost table as the kernels take it: contiguous ``float64``, read-only (the
-    planner's tables are; a warm-up's or a lattice's are not)."""
-    return readonly(np.ascontiguousarray(c, dtype=np.float64))
-
-
 def backward_heuristics(succ: np.ndarray, costs: Sequence[np.ndarray], goal: int) -> np.ndarray:
     """Exact cost-to-goal of every cell for each objective (``inf`` where the goal is unreachable).
 
@@ -146,11 +134,11 @@ def backward_heuristics(succ: np.ndarray, costs: Sequence[np.ndarray], goal: int
     numpy.ndarray
         ``(len(costs), n)`` float array.
     """
-    succ = successor_array(succ)
+    succ = readonly(succ, np.int32)  # one compiled kernel, whoever built the table (planner.readonly)
     ptr, src, move, stride = reverse_moves(succ)
     out = np.empty((len(costs), succ.shape[0]))
     for j, c in enumerate(costs):
-        out[j] = backward_dijkstra(ptr, src, move, cost_array(c), int(goal), stride)
+        out[j] = backward_dijkstra(ptr, src, move, readonly(c, np.float64), int(goal), stride)
     return out
 
 
@@ -197,10 +185,10 @@ def tolerances(costs: Sequence[np.ndarray], succ: np.ndarray, shape: tuple[int, 
 
     With ``check``, raise ``InputError`` when a move has a negative cost (the searches need none).
     """
-    succ = successor_array(succ)
+    succ = readonly(succ, np.int32)
     out = []
     for c in costs:
-        lo, biggest = _cost_range(succ, cost_array(c))
+        lo, biggest = _cost_range(succ, readonly(c, np.float64))
         if check and lo < 0:
             raise InputError("pareto needs non-negative move costs (switch regeneration off for energy)")
         out.append(REL_TOL * max(1.0, biggest * (shape[0] + shape[1])))
@@ -258,8 +246,8 @@ def _warm() -> None:
         return
     from planner.grid import neighbour_table
 
-    succ = successor_array(neighbour_table(np.ones((2, 2), dtype=bool)))
-    c = cost_array(np.ones((4, 8)))
+    succ = readonly(neighbour_table(np.ones((2, 2), dtype=bool)), np.int32)
+    c = readonly(np.ones((4, 8)))  # as the planner's tables: read-only
     h = backward_heuristics(succ, [c], 3)[0] + tolerances([c], succ, (2, 2))[0]
     status, sols, st, par, *_ = boa_kernel(succ, c, c, h, h, 0, 3, 1e-9, 0.0, 100)
     _unwind(sols, st, par)
@@ -306,10 +294,10 @@ def run_kernel(succ: np.ndarray, costs: Sequence[np.ndarray], heur: np.ndarray, 
     peak open rows)."""
     if not np.isfinite(heur[0, start]):
         return STATUS_OK, np.zeros(0, np.int32), None, None, 0, 0, 0
-    succ = successor_array(succ)
+    succ = readonly(succ, np.int32)
     if boa:
-        return boa_kernel(succ, cost_array(costs[0]), cost_array(costs[1]), heur[0], heur[1], start, goal, tol[1], eps,
-                          int(max_labels))[:7]
+        c1, c2 = (readonly(c, np.float64) for c in costs)
+        return boa_kernel(succ, c1, c2, heur[0], heur[1], start, goal, tol[1], eps, int(max_labels))[:7]
     out = ltmoa_kernel(succ, np.stack(costs), np.ascontiguousarray(heur), start, goal, tol, eps, int(max_labels))
     return (*out, -1)
 

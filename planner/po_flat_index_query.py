@@ -93,7 +93,7 @@ def ix_candidates(lo_b: float, hi_b: float, r_b: float, slack: float, ix: tuple,
     i = 1
     bi = _bound(bf, 1, q) + shift_lo
     while True:
-        if bi <= best + slack:  # false for empty nodes too (inf or nan)
+        if bi <= best + slack:  # false for empty nodes too (their bound is inf)
             if i >= leaves:
                 ncand, best = _explore(i - leaves, q, slack, best, ncand, ix, buf)
             else:  # go down the child with the smaller bound, put the other aside

@@ -20,9 +20,7 @@ def kernel_arrays(succ: np.ndarray, step: np.ndarray, h: np.ndarray, e: np.ndarr
                   s_in: np.ndarray) -> tuple[np.ndarray, ...]:
     """The map's inputs of the paper's kernels in the one form they are compiled for: contiguous,
     ``float64`` costs, read-only (:mod:`planner.readonly`)."""
-    return (readonly(np.ascontiguousarray(succ)), readonly(np.ascontiguousarray(step, dtype=np.float64)),
-            readonly(np.ascontiguousarray(h, dtype=np.float64)), readonly(np.ascontiguousarray(e, dtype=np.float64)),
-            readonly(np.ascontiguousarray(s_in, dtype=np.float64)))
+    return (readonly(succ), *(readonly(a, np.float64) for a in (step, h, e, s_in)))
 
 
 class SlicedSearch:

@@ -13,8 +13,10 @@ from __future__ import annotations
 import numpy as np
 
 
-def readonly(a: np.ndarray) -> np.ndarray:
-    """``a`` itself when it is read-only already, else a read-only view of it (no copy)."""
+def readonly(a: np.ndarray, dtype: type | None = None) -> np.ndarray:
+    """``a`` as a contiguous array (of ``dtype``, when given) that cannot be written: ``a`` itself
+    when it is that already, else a read-only view, copied only for the layout or the dtype."""
+    a = np.ascontiguousarray(a, dtype=dtype)
     if not a.flags.writeable:
         return a
     v = a.view()

@@ -18,6 +18,7 @@ from planner.bare_front import front_on_graph
 from planner.boa_kernel import boa_kernel
 from planner.label_heap import STATUS_OK, STATUS_TOO_MANY
 from planner.plan import prepare
+from planner.readonly import readonly
 
 
 def _graph(rows: int, cols: int, seed: int, scale: float | None = None) -> tuple:
@@ -40,7 +41,7 @@ def _chain(length: int) -> tuple:
     n = length + 1
     succ = np.full((n, 8), -1, dtype=np.int32)
     succ[:-1, 0] = succ[:-1, 5] = np.arange(1, n)
-    succ = mosearch.successor_array(succ)  # as the planner hands it over: one compiled kernel
+    succ = readonly(succ)  # as the planner hands it over: one compiled kernel
     c1 = np.zeros((n, 8))
     c2 = np.zeros((n, 8))
     c1[:, 0], c2[:, 0], c1[:, 5], c2[:, 5] = 1.0, 2.0, 2.0, 1.0
@@ -196,7 +197,7 @@ def test_reverse_moves_falls_back_to_a_csr() -> None:
     n = 30
     succ = rng.integers(-1, n, size=(n, 3)).astype(np.int32)
     succ[:, 0] = 0  # every state moves into state 0
-    succ = mosearch.successor_array(succ)
+    succ = readonly(succ)
     cost = rng.random((n, 3))
     ptr, src, move, stride = reverse_moves(succ)
     assert stride == 0 and np.array_equal(ptr, reverse_table(succ)[0])
