@@ -39,8 +39,10 @@ Arrays (``ix`` is the tuple ``(hf, hn, bk, bf, ixi, ixf, work)``; ``n`` slots, `
   the search stack of :func:`planner.po_flat_index_query.ix_candidates`;
 * ``bf`` (2B, 4) float: a complete binary tree over the buckets (leaves from ``ixi[LEAVES]``): at a
   leaf, the smallest ``x_b`` the bucket held since the build, its heap's root key (``inf`` when
-  empty) and the largest ``x_b`` since the build; at a node, the minima and the maximum of its
-  children's (the fourth column pads a node to 32 bytes: two siblings share a cache line);
+  empty) and the largest ``x_b`` since the build, both ``x_b`` less ``x_b``'s minimum at the build
+  (so a node's bound is a key plus one product: :func:`node_key`); at a node, the minima and the
+  maximum of its children's (the fourth column pads a node to 32 bytes: two siblings share a
+  cache line);
 * ``ixi``, ``ixf``: the scalars below; ``work`` (2, n) int: the search stack and the candidates.
 """
 
@@ -93,7 +95,15 @@ def new_index(n: int, min_count: int = MIN_COUNT, drift: float = DRIFT, per_buck
     ixf[PLO:RATE] = np.nan  # no previous selection: every range counts as just moved
     ixf[DRIFTV] = max(float(drift), 0.0)
     return (np.empty((n, 2)), np.empty((3, n), np.int64), np.zeros((4, MAX_BUCKETS), np.int64),
-            np.zeros((2 * MAX_BUCKETS, 4)), ixi, ixf, np.empty((2, n), np.int64))
+            _line_aligned_zeros(2 * MAX_BUCKETS, 4), ixi, ixf, np.empty((2, n), np.int64))
+
+
+def _line_aligned_zeros(rows: int, cols: int) -> np.ndarray:
+    """A C-contiguous float array of zeros whose data starts on a 64-byte cache line (the tree: two
+    32-byte siblings per line, so a prefetch of a line fetches both)."""
+    buf = np.zeros(rows * cols + 8)
+    skip = (-buf.ctypes.data % 64) // 8
+    return buf[skip:skip + rows * cols].reshape(rows, cols)
 
 
 @njit(cache=True, inline="always")
@@ -104,16 +114,21 @@ def key_gap(x_b: float, q: tuple) -> float:
 
 
 @njit(cache=True, inline="always")
-def _offset(bf: np.ndarray, i: int, q: tuple) -> float:
-    """Least difference between a member's sum and its key under tree node ``i``: :func:`key_gap` at
-    the node's end that ``q`` picks, clamped to today's range."""
-    return key_gap(min(max(bf[i, q[0]], q[1]), q[2]), q)
+def node_gap(xr: float, q: tuple) -> float:
+    """:func:`key_gap` less its constant ``-dr``, for ``xr`` = ``x_b`` less its minimum at the build
+    (the tree's values), clamped to today's range: the least such gap under a tree node when ``xr``
+    is the node's end that ``q`` picks."""
+    return min(max(xr, q[1]), q[2]) * q[4]
 
 
 @njit(cache=True, inline="always")
-def _bound(bf: np.ndarray, i: int, q: tuple) -> float:
-    """Lower bound of the sums under tree node ``i`` (``inf`` when it holds no member)."""
-    return bf[i, 1] + _offset(bf, i, q)
+def node_key(bf: np.ndarray, i: int, q: tuple) -> float:
+    """Lower bound of the sums under tree node ``i``, plus ``dr`` (``inf`` when it holds no member):
+    its smallest key and :func:`node_gap` at its end. The constant ``dr`` (:func:`query_terms`)
+    goes to the other side of the branch and bound's comparisons instead
+    (:func:`planner.po_flat_index_query.ix_candidates`): a node's bound is then a clamp, a product
+    and a sum."""
+    return bf[i, 1] + node_gap(bf[i, q[0]], q)
 
 
 @njit(cache=True, inline="always")
@@ -122,12 +137,13 @@ def query_terms(lo_b: float, hi_b: float, r_b: float, ix: tuple) -> tuple:
     ``r_b``: a member's sum minus its key is ``(x_b - lo0) * d - dr`` (``d = r_b - r0``,
     ``dr = (lo_b - lo0) * r_b``, ``lo0`` and ``r0`` as built), linear in ``x_b``, so least at the
     smallest ``x_b`` of a node when ``d >= 0`` (column 0 of the tree) and at the largest otherwise
-    (column 2), both clamped to today's range."""
+    (column 2), both clamped to today's range. Returned: that column, today's range less ``lo0``
+    (the tree's clamp), ``lo0``, ``d`` and ``dr``."""
     ixi, ixf = ix[4], ix[5]
     b = ixi[CRIT]
     lo0, r0 = ixf[LO + b], ixf[R + b]
     d = r_b - r0
-    return (0 if d >= 0 else 2, lo_b, hi_b, lo0, d, (lo_b - lo0) * r_b)
+    return (0 if d >= 0 else 2, lo_b - lo0, hi_b - lo0, lo0, d, (lo_b - lo0) * r_b)
 
 
 @njit(cache=True, inline="always")
@@ -244,10 +260,11 @@ def ix_insert(v: int, p: int, cn: np.ndarray, ix: tuple) -> None:
     hn[2, p] = k
     bk[1, k] = cnt + 1
     leaf = ixi[LEAVES] + k
-    if _sift_up(hf, hn, st, cnt) == 0 or xb < bf[leaf, 0] or xb > bf[leaf, 2]:
-        bf[leaf, 0] = min(bf[leaf, 0], xb)
+    xr = xb - ixf[LO + b]
+    if _sift_up(hf, hn, st, cnt) == 0 or xr < bf[leaf, 0] or xr > bf[leaf, 2]:
+        bf[leaf, 0] = min(bf[leaf, 0], xr)
         bf[leaf, 1] = hf[st, 0]
-        bf[leaf, 2] = max(bf[leaf, 2], xb)
+        bf[leaf, 2] = max(bf[leaf, 2], xr)
         _tree_up(bf, leaf)
 
 
@@ -334,8 +351,9 @@ def ix_build(x: np.ndarray, count: int, lohi: np.ndarray, r0: float, r1: float, 
         hf[s, 1] = x[b, i]
         hn[0, s] = i
         hn[1, i] = s
-        bf[leaves + k, 0] = min(bf[leaves + k, 0], x[b, i])
-        bf[leaves + k, 2] = max(bf[leaves + k, 2], x[b, i])
+        xr = x[b, i] - ixf[LO + b]
+        bf[leaves + k, 0] = min(bf[leaves + k, 0], xr)
+        bf[leaves + k, 2] = max(bf[leaves + k, 2], xr)
     for k in range(nb):  # Floyd's heap construction per bucket
         cnt = bk[1, k]
         for i in range((cnt >> 1) - 1, -1, -1):

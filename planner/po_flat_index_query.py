@@ -7,7 +7,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from planner.po_flat_index import LEAVES, SHIFT_HI, SHIFT_LO, STACK, _bound, _offset, key_gap, query_terms
+from planner.bits import prefetch
+from planner.po_flat_index import LEAVES, SHIFT_HI, SHIFT_LO, STACK, key_gap, node_gap, node_key, query_terms
 
 
 @njit(cache=True, inline="always")
@@ -50,14 +51,15 @@ def _explore(k: int, q: tuple, slack: float, best: float, ncand: int, ix: tuple,
     if cnt == 0:
         return ncand, best
     shift_lo, shift_hi = ixf[SHIFT_LO], ixf[SHIFT_HI]
-    edge = _offset(bf, ixi[LEAVES] + k, q) + shift_lo
+    edge = node_gap(bf[ixi[LEAVES] + k, q[0]], q)  # a key's least gap in this bucket, plus dr
+    cut = _cut(best, slack, q, shift_lo)
     top = 0
     work[0, 0] = 0
     while top >= 0:
         i = work[0, top]
         top -= 1
         s = st + i
-        if hf[s, 0] + edge > best + slack:
+        if hf[s, 0] + edge > cut:
             continue
         sc = hf[s, 0] + key_gap(hf[s, 1], q)
         if sc + shift_lo <= best + slack:
@@ -65,6 +67,7 @@ def _explore(k: int, q: tuple, slack: float, best: float, ncand: int, ix: tuple,
             buf[ncand] = sc + shift_lo
             ncand += 1
             best = min(best, sc + shift_hi)
+            cut = _cut(best, slack, q, shift_lo)
         c = 2 * i + 1
         if c < cnt:
             top += 1
@@ -76,32 +79,54 @@ def _explore(k: int, q: tuple, slack: float, best: float, ncand: int, ix: tuple,
 
 
 @njit(cache=True, inline="always")
+def _cut(best: float, slack: float, q: tuple, shift_lo: float) -> float:
+    """The largest :func:`planner.po_flat_index.node_key` of a node that can hold a sum within
+    ``slack`` of ``best``: its bound is the node key less ``dr`` plus ``shift_lo``."""
+    return best + slack + q[5] - shift_lo
+
+
+@njit(cache=True, inline="always")
 def ix_candidates(lo_b: float, hi_b: float, r_b: float, slack: float, ix: tuple, buf: np.ndarray) -> tuple[int, float]:
     """Branch and bound over the tree of buckets (the child with the smaller bound first, nodes
     whose lower bound exceeds the best upper bound found plus ``slack`` cut): ``(candidates,
     smallest upper bound of a sum)``; the candidates' slots are in ``work[1]`` and the lower bounds
     of their sums in ``buf``: every member whose sum is within ``slack`` of the smallest is among
-    them (the caller re-scores them)."""
+    them (the caller re-scores them).
+
+    At each level the four grandchildren (two cache lines: the tree is line-aligned) are
+    prefetched: which child wins is a coin toss, and the fetch hides the next level's load when the
+    branch predictor guesses wrong. (A descent without that branch, the child picked by arithmetic,
+    was 4 % slower: the next load then waits for the comparison, where a correct guess would have
+    issued it early; ``benchmarks/ab_kernel.py``, expansions 20-35 M.) Bounds are compared as node
+    keys (:func:`planner.po_flat_index.node_key`, three operations after the load instead of seven)
+    against :func:`_cut`; their rounding differs from the sums' by about 1e-16, far inside the
+    ``slack`` the caller leaves over its own."""
     _, _, bk, bf, ixi, ixf, _ = ix
     leaves = ixi[LEAVES]
-    stack = bk[3]  # nodes put aside, and their bounds in ixf[STACK:]
+    stack = bk[3]  # nodes put aside, and their node keys in ixf[STACK:]
     best = np.inf
     ncand = 0
     top = -1
     shift_lo = ixf[SHIFT_LO]
     q = query_terms(lo_b, hi_b, r_b, ix)
+    cut = np.inf
     i = 1
-    bi = _bound(bf, 1, q) + shift_lo
+    bi = node_key(bf, 1, q)
     while True:
-        if bi <= best + slack:  # false for empty nodes too (their bound is inf)
+        if bi <= cut:  # for empty nodes (key inf) only before the first bucket is explored
             if i >= leaves:
                 ncand, best = _explore(i - leaves, q, slack, best, ncand, ix, buf)
-            else:  # go down the child with the smaller bound, put the other aside
-                a, c = 2 * i, 2 * i + 1
-                ba, bc = _bound(bf, a, q) + shift_lo, _bound(bf, c, q) + shift_lo
+                cut = _cut(best, slack, q, shift_lo)
+            else:  # down the child with the smaller bound; the other aside if it can hold an answer
+                a = 2 * i
+                g = min(2 * a, bf.shape[0] - 4)  # both children's children, fetched meanwhile
+                prefetch(bf, 4 * g)
+                prefetch(bf, 4 * g + 8)
+                c = a + 1
+                ba, bc = node_key(bf, a, q), node_key(bf, c, q)
                 if bc < ba:
                     a, c, ba, bc = c, a, bc, ba
-                if bc <= best + slack:
+                if bc <= cut:
                     top += 1
                     stack[top] = c
                     ixf[STACK + top] = bc

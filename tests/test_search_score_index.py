@@ -39,8 +39,8 @@ def check_index(ol: FlatOpenList) -> None:
         keys = hf[st_:st_ + cnt, 0]
         assert all(keys[(i - 1) // 2] <= keys[i] for i in range(1, cnt))
         assert bf[leaves + k, 1] == (keys[0] if cnt else np.inf)
-        assert cnt == 0 or bf[leaves + k, 0] <= hf[st_:st_ + cnt, 1].min()
-        assert cnt == 0 or bf[leaves + k, 2] >= hf[st_:st_ + cnt, 1].max()
+        assert cnt == 0 or bf[leaves + k, 0] <= hf[st_:st_ + cnt, 1].min() - ixf[LO + b]  # less the build's minimum
+        assert cnt == 0 or bf[leaves + k, 2] >= hf[st_:st_ + cnt, 1].max() - ixf[LO + b]
         for s in range(st_, st_ + cnt):
             p = int(hn[0, s])
             v = int(ol.pid[p])
