@@ -216,7 +216,7 @@ def paper_sim(
     given (never on them, redrawn until they are connected).
     """
     if not 0 <= index < PAPER_SIM_COUNT:
-        raise InputError(f"paper-sim index must lie in 0..{PAPER_SIM_COUNT - 1}, got {index}")
+        raise _paper_sim_index_error(index)
     _check_relief(relief_m)
     terrain = index // 10
     layout = index % 10
@@ -316,6 +316,24 @@ def from_arrays(
         goal=goal if goal is not None else (rows - 1, cols - 1), rover=rover, sun=sun,
         gravity_mps2=gravity_mps2, solar_criterion=sun is not None, seed=seed,
     )
+
+
+def builtin_scenario(spec: str) -> bool:
+    """Whether ``spec`` names a built-in scenario (``mars``, ``paper-sim:K``), checked without
+    building it: ``InputError`` for a ``paper-sim`` index out of range, ``False`` for anything else
+    (a file, or an unknown name, which only :func:`load_scenario` can judge)."""
+    if spec == "mars":
+        return True
+    m = re.fullmatch(r"paper-sim:(\d+)", spec)
+    if m is None:
+        return False
+    if not int(m.group(1)) < PAPER_SIM_COUNT:
+        raise _paper_sim_index_error(int(m.group(1)))
+    return True
+
+
+def _paper_sim_index_error(index: int) -> InputError:
+    return InputError(f"paper-sim index must lie in 0..{PAPER_SIM_COUNT - 1}, got {index}")
 
 
 def load_scenario(

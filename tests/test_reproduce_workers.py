@@ -11,10 +11,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pytest
 
-from planner.scenarios import load_scenario
+from planner.errors import InputError
 from sim.experiments.reproduce import build_table, reproduce_spec, rows_json, table_markdown, write_report
 from sim.experiments.sweep import (
     Item,
@@ -171,15 +170,24 @@ def test_the_fingerprint_hashes_the_code(tmp_path: Path, monkeypatch: pytest.Mon
     assert inputs_digest() not in (first, second)
 
 
-def test_checked_scenarios_are_handed_out_once_and_equal_a_fresh_load() -> None:
-    make_spec("cache", [(["paper-sim:4-5", "mars"], [0, 1], [None])], SweepConfig(("astar",)))
-    item = Item("paper-sim:4", 0)
-    handed = item.load()
-    fresh = load_scenario("paper-sim:4", seed=0)
-    assert np.array_equal(handed.costmap.obstacle, fresh.costmap.obstacle)
-    assert np.array_equal(handed.costmap.elevation_m, fresh.costmap.elevation_m)
-    assert (handed.start, handed.goal) == (fresh.start, fresh.goal)
-    assert item.load() is not handed  # once: the next load is a load
+def test_spec_checks_builtin_names_without_building_them(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    import planner.scenarios as scenarios
+
+    def refuse(*args: object, **kwargs: object) -> None:
+        raise AssertionError(f"loaded {args}")
+
+    monkeypatch.setattr(scenarios, "load_scenario", refuse)
+    spec = make_spec("names", [(["paper-sim:0-79", "mars"], [0, 1], [None, 250.0])], SweepConfig(("astar",)))
+    assert len(spec.items) == 81 * 2 * 2
+    with pytest.raises(InputError, match=r"paper-sim index must lie in 0..79, got 80"):
+        make_spec("names", [(["paper-sim:75-80"], [0], [None])], SweepConfig(("astar",)))
+    with pytest.raises(AssertionError, match="loaded"):  # a file is loaded to be checked
+        make_spec("names", [([str(tmp_path / "map.npz")], [0], [None])], SweepConfig(("astar",)))
+    monkeypatch.undo()
+    with pytest.raises(InputError, match="map.npz"):
+        make_spec("names", [([str(tmp_path / "map.npz")], [0], [None])], SweepConfig(("astar",)))
+    with pytest.raises(InputError, match="unknown scenario 'paper-sim:x'"):
+        make_spec("names", [(["paper-sim:x"], [0], [None])], SweepConfig(("astar",)))
 
 
 def test_reproduce_without_simulation_imports_no_simulator(tmp_path: Path) -> None:

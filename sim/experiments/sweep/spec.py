@@ -130,20 +130,10 @@ class Item:
         return cls(scenario, int(seed.removeprefix("seed=")), None if azimuth == "default" else float(azimuth))
 
     def load(self) -> Any:
-        """The :class:`planner.scenarios.Scenario` of this item (the one :func:`make_spec` loaded to
-        check the grid, if it did, else loaded now)."""
+        """The :class:`planner.scenarios.Scenario` of this item."""
         from planner.scenarios import load_scenario
 
-        checked = _checked_scenarios.pop(self.id, None)
-        if checked is not None:
-            return checked
         return load_scenario(self.scenario, seed=self.seed, sun_azimuth_deg=self.sun_azimuth_deg)
-
-
-#: Built-in ``paper-sim`` scenarios that :func:`make_spec` loaded to check a grid, by the id of the
-#: grid's item they are (seed 0, default sun): :meth:`Item.load` hands each out once instead of
-#: loading it again (forked workers inherit them). At most one per built-in environment.
-_checked_scenarios: dict[str, Any] = {}
 
 
 @dataclass(frozen=True)
@@ -219,15 +209,16 @@ def make_spec(
         if count > MAX_ITEMS:
             raise InputError(f"the sweep's grid has more than {MAX_ITEMS} items (scenarios x seeds x sun "
                              "azimuths); split it into several sweeps")
+    from planner.scenarios import builtin_scenario
+
     items: dict[str, Item] = {}
     checked: set[str] = set()
     for scenarios, seeds, suns in grid:
         for sc in expand_scenarios(scenarios):
             if sc not in checked:  # unknown scenario or unreadable file: InputError now, not in a worker
-                scenario = Item(sc, 0).load()
+                if not builtin_scenario(sc):  # a built-in's name is its check: its terrain is built
+                    Item(sc, 0).load()  # by the item, in a worker (80 of them take 0.3 s here)
                 checked.add(sc)
-                if sc.startswith("paper-sim:") and 0 in seeds and None in suns:  # the item (sc, 0) takes it
-                    _checked_scenarios[Item(sc, 0).id] = scenario
             for seed in seeds:
                 for az in suns:
                     it = Item(sc, int(seed), None if az is None else float(az))
