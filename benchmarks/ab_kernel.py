@@ -29,13 +29,9 @@ from pathlib import Path
 _WORKER = r"""
 import hashlib, json, sys, time
 sys.path.insert(0, sys.argv[1])
-from benchmarks.bench_scale import goal_map
-from planner.astar_po import MODE_NORM, MODE_PO, FlatSearch, kernel_inputs
-from planner.plan import prepare
-mode = MODE_PO if sys.argv[2] == "astar-po" else MODE_NORM
-args = (*kernel_inputs(prepare(goal_map(1000), corner_cutting=False)), mode)
-FlatSearch(*args).advance(1000)  # compiled (or loaded) before the clock
-run = FlatSearch(*args, **json.loads(sys.argv[3]))
+from benchmarks.bench_scale import goal_search
+goal_search(sys.argv[2]).advance(1000)  # compiled (or loaded) before the clock
+run = goal_search(sys.argv[2], **json.loads(sys.argv[3]))
 print("ready", flush=True)
 for line in sys.stdin:
     if line.strip() == "hash":

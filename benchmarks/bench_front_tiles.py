@@ -21,10 +21,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from benchmarks.bench_scale import goal_map
+from benchmarks.bench_scale import goal_search
 from benchmarks.common import configs_main, segment_times
-from planner.astar_po import MODE_PO, FlatSearch, kernel_inputs
-from planner.plan import prepare
+from planner.astar_po import FlatSearch
 
 #: Options of :class:`planner.po_flat.FlatSearch`; the last is the peer.
 CONFIGS = {"tiles (the planner's)": {}, "score index on the front": {"min_count": 1024},
@@ -33,7 +32,7 @@ SEGMENTS = (1_000_000, 6_000_000, 10_000_000, 15_000_000)
 
 
 def _search(**opts: int) -> FlatSearch:
-    return FlatSearch(*kernel_inputs(prepare(goal_map(1000), corner_cutting=False)), MODE_PO, **opts)
+    return goal_search("astar-po", **opts)
 
 
 def one(name: str) -> list[float]:

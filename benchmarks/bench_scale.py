@@ -38,6 +38,7 @@ Run: ``python -m benchmarks.bench_scale [--big] [--sizes 100 250] [--out logs/sc
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import time
 from pathlib import Path
@@ -80,6 +81,18 @@ def goal_map(n: int = 1000):  # noqa: ANN201
     o[0, 0] = o[-1, -1] = False
     yy, xx = np.mgrid[0:n, 0:n].astype(float)
     return from_arrays("goal", o, 2 * np.sin(xx / 37) + 1.5 * np.cos(yy / 53), 1.0, slope_limit=False)
+
+
+@functools.cache
+def _goal_inputs() -> tuple:
+    return kernel_inputs(prepare(goal_map(1000), corner_cutting=False))
+
+
+def goal_search(rule: str, **options: int) -> FlatSearch:
+    """A fresh search of ``astar-norm`` or ``astar-po`` on the 1000x1000 goal map with the flat
+    kernel (:class:`planner.po_flat.FlatSearch`, ``options`` its index options), as the planner
+    runs it; the map is prepared once per process."""
+    return FlatSearch(*_goal_inputs(), MODE_PO if rule == "astar-po" else MODE_NORM, **options)
 
 
 def _pin_mmap_threshold() -> None:

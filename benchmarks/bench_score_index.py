@@ -18,10 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from benchmarks.bench_scale import goal_map
+from benchmarks.bench_scale import goal_search
 from benchmarks.common import configs_main, segment_times
-from planner.astar_po import MODE_NORM, FlatSearch, kernel_inputs
-from planner.plan import prepare
 
 #: Configurations of :class:`planner.po_flat.FlatSearch`'s index; the last is the peer.
 CONFIGS = {
@@ -37,14 +35,13 @@ SEGMENTS = (100_000, 1_000_000, 2_000_000, 6_000_000)
 
 def one(name: str) -> list[float]:
     """Seconds per expansion of one configuration over each segment (a fresh search)."""
-    args = (*kernel_inputs(prepare(goal_map(1000), corner_cutting=False)), MODE_NORM)
-    FlatSearch(*args, **CONFIGS[name]).advance(1000)  # compiled (or loaded) outside the clock
-    return segment_times(FlatSearch(*args, **CONFIGS[name]).advance, SEGMENTS)
+    goal_search("astar-norm", **CONFIGS[name]).advance(1000)  # compiled (or loaded) outside the clock
+    return segment_times(goal_search("astar-norm", **CONFIGS[name]).advance, SEGMENTS)
 
 
 def ranges() -> None:
     """Per criterion, the share of expansions at which the open list's minimum or maximum moves."""
-    run = FlatSearch(*kernel_inputs(prepare(goal_map(1000), corner_cutting=False)), MODE_NORM, min_count=10**12)
+    run = goal_search("astar-norm", min_count=10**12)
     names = ("g", "h", "e", "s")
     print(f"{'expansions':>11} {'open':>6}  " + "  ".join(f"{end} {c:>2}" for end in ("min", "max") for c in names))
     for target in (300_000, 1_000_000, 3_000_000):

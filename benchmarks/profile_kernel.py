@@ -32,13 +32,10 @@ from pathlib import Path
 
 _WORKER = r"""
 import ctypes, sys
-from benchmarks.bench_scale import goal_map
-from planner.astar_po import MODE_NORM, MODE_PO, FlatSearch, kernel_inputs
-from planner.plan import prepare
+from benchmarks.bench_scale import goal_search
 from planner.astar import RUNNING
 from planner.po_flat import flat_slice
-mode = MODE_PO if sys.argv[1] == "astar-po" else MODE_NORM
-run = FlatSearch(*kernel_inputs(prepare(goal_map(1000), corner_cutting=False)), mode)
+run = goal_search(sys.argv[1])
 run.advance(1000)  # compiled (or loaded) here: the search's own version of the kernel
 cres = list(flat_slice.overloads.values())[-1]
 addr = cres.library.get_pointer_to_function(cres.fndesc.llvm_func_name)

@@ -96,8 +96,8 @@ def ix_candidates(lo_b: float, hi_b: float, r_b: float, slack: float, ix: tuple,
     At each level the four grandchildren (two cache lines: the tree is line-aligned) are
     prefetched: which child wins is a coin toss, and the fetch hides the next level's load when the
     branch predictor guesses wrong. (A descent without that branch, the child picked by arithmetic,
-    was 4 % slower: the next load then waits for the comparison, where a correct guess would have
-    issued it early; ``benchmarks/ab_kernel.py``, expansions 20-35 M.) Bounds are compared as node
+    was 4-8 % slower in a development variant not kept: the next load then waits for the
+    comparison, where a correct guess would have issued it early.) Bounds are compared as node
     keys (:func:`planner.po_flat_index.node_key`, three operations after the load instead of seven)
     against :func:`_cut`; their rounding differs from the sums' by about 1e-16, far inside the
     ``slack`` the caller leaves over its own."""

@@ -318,18 +318,20 @@ def from_arrays(
     )
 
 
+def paper_sim_index(spec: str) -> int | None:
+    """``K`` of a ``paper-sim:K`` spec, or ``None`` for any other spec (not checked against the range)."""
+    m = re.fullmatch(r"paper-sim:(\d+)", spec)
+    return None if m is None else int(m.group(1))
+
+
 def builtin_scenario(spec: str) -> bool:
     """Whether ``spec`` names a built-in scenario (``mars``, ``paper-sim:K``), checked without
     building it: ``InputError`` for a ``paper-sim`` index out of range, ``False`` for anything else
     (a file, or an unknown name, which only :func:`load_scenario` can judge)."""
-    if spec == "mars":
-        return True
-    m = re.fullmatch(r"paper-sim:(\d+)", spec)
-    if m is None:
-        return False
-    if not int(m.group(1)) < PAPER_SIM_COUNT:
-        raise _paper_sim_index_error(int(m.group(1)))
-    return True
+    k = paper_sim_index(spec)
+    if k is not None and not k < PAPER_SIM_COUNT:
+        raise _paper_sim_index_error(k)
+    return spec == "mars" or k is not None
 
 
 def _paper_sim_index_error(index: int) -> InputError:
@@ -370,9 +372,9 @@ def load_scenario(
     _rng(s)  # a negative or fractional seed is bad input
     if spec == "mars":
         return mars(seed=s, sun=sun, rover=rover, start=start, goal=goal)
-    m = re.fullmatch(r"paper-sim:(\d+)", spec)
-    if m:
-        return paper_sim(int(m.group(1)), seed=s, rover=rover, sun=sun, start=start, goal=goal)
+    k = paper_sim_index(spec)
+    if k is not None:
+        return paper_sim(k, seed=s, rover=rover, sun=sun, start=start, goal=goal)
     path = Path(spec)
     if path.suffix == ".npz":
         data = load_npz(path)

@@ -19,7 +19,6 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import os
-import re
 import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -27,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from planner.errors import InputError
+from planner.scenarios import paper_sim_index
 from sim.experiments.sweep.spec import (
     BACKENDS,
     RAY_MISSING,
@@ -54,8 +54,7 @@ def _schedule_key(item: Item) -> tuple[Any, ...]:
     """Order of computation: big grids first (keeps the workers busy to the end), then ``paper-sim``
     layout by layout (``paper-sim:0, 10, ..., 70, 1, 11, ...``) so that a partial run covers every
     terrain; the rows are sorted by id afterwards whatever this order."""
-    m = re.fullmatch(r"paper-sim:(\d+)", item.scenario)
-    k = int(m.group(1)) if m else 0
+    k = paper_sim_index(item.scenario) or 0
     return (item.scenario != "mars", k % 10, k // 10, natural_key(item.id))
 
 
