@@ -147,18 +147,30 @@ def query_terms(lo_b: float, hi_b: float, r_b: float, ix: tuple) -> tuple:
 
 
 @njit(cache=True, inline="always")
-def _tree_up(bf: np.ndarray, i: int) -> None:
-    """Recompute the minima on the path from leaf ``i``'s parent to the root."""
+def _tree_widen(bf: np.ndarray, i: int) -> None:
+    """Leaf ``i`` took a member: its smallest ``x_b`` and key can only have fallen and its largest
+    ``x_b`` risen, so each ancestor becomes its own values widened by the leaf's (no sibling is
+    read), up to the first one they leave unchanged (its ancestors are unchanged too)."""
+    lo, key, hi = bf[i, 0], bf[i, 1], bf[i, 2]
+    i >>= 1
+    while i >= 1 and (lo < bf[i, 0] or key < bf[i, 1] or hi > bf[i, 2]):
+        bf[i, 0] = min(bf[i, 0], lo)
+        bf[i, 1] = min(bf[i, 1], key)
+        bf[i, 2] = max(bf[i, 2], hi)
+        i >>= 1
+
+
+@njit(cache=True, inline="always")
+def _tree_raise(bf: np.ndarray, i: int) -> None:
+    """Leaf ``i``'s key rose (its heap lost its root; the ``x_b`` columns keep the ranges since the
+    build): the smallest keys on the path to the root recomputed from the children, up to the first
+    node that keeps its own."""
     i >>= 1
     while i >= 1:
-        e = min(bf[2 * i, 0], bf[2 * i + 1, 0])
         a = min(bf[2 * i, 1], bf[2 * i + 1, 1])
-        u = max(bf[2 * i, 2], bf[2 * i + 1, 2])
-        if e == bf[i, 0] and a == bf[i, 1] and u == bf[i, 2]:
+        if a == bf[i, 1]:
             break  # an unchanged node leaves its ancestors unchanged
-        bf[i, 0] = e
         bf[i, 1] = a
-        bf[i, 2] = u
         i >>= 1
 
 
@@ -265,7 +277,7 @@ def ix_insert(v: int, p: int, cn: np.ndarray, ix: tuple) -> None:
         bf[leaf, 0] = min(bf[leaf, 0], xr)
         bf[leaf, 1] = hf[st, 0]
         bf[leaf, 2] = max(bf[leaf, 2], xr)
-        _tree_up(bf, leaf)
+        _tree_widen(bf, leaf)
 
 
 @njit(cache=True, inline="always")
@@ -287,7 +299,7 @@ def ix_remove(p: int, ix: tuple) -> None:
     leaf = ixi[LEAVES] + k
     if root != bf[leaf, 1]:
         bf[leaf, 1] = root
-        _tree_up(bf, leaf)
+        _tree_raise(bf, leaf)
 
 
 @njit(cache=True, inline="always")
