@@ -114,6 +114,12 @@ def key_gap(x_b: float, q: tuple) -> float:
 
 
 @njit(cache=True, inline="always")
+def tree_x(x_b: float, ixf: np.ndarray, b: int) -> float:
+    """A value of the bucketed criterion ``b`` as the tree holds it: less its minimum at the build."""
+    return x_b - ixf[LO + b]
+
+
+@njit(cache=True, inline="always")
 def node_gap(xr: float, q: tuple) -> float:
     """:func:`key_gap` less its constant ``-dr``, for ``xr`` = ``x_b`` less its minimum at the build
     (the tree's values), clamped to today's range: the least such gap under a tree node when ``xr``
@@ -272,7 +278,7 @@ def ix_insert(v: int, p: int, cn: np.ndarray, ix: tuple) -> None:
     hn[2, p] = k
     bk[1, k] = cnt + 1
     leaf = ixi[LEAVES] + k
-    xr = xb - ixf[LO + b]
+    xr = tree_x(xb, ixf, b)
     if _sift_up(hf, hn, st, cnt) == 0 or xr < bf[leaf, 0] or xr > bf[leaf, 2]:
         bf[leaf, 0] = min(bf[leaf, 0], xr)
         bf[leaf, 1] = hf[st, 0]
@@ -363,7 +369,7 @@ def ix_build(x: np.ndarray, count: int, lohi: np.ndarray, r0: float, r1: float, 
         hf[s, 1] = x[b, i]
         hn[0, s] = i
         hn[1, i] = s
-        xr = x[b, i] - ixf[LO + b]
+        xr = tree_x(x[b, i], ixf, b)
         bf[leaves + k, 0] = min(bf[leaves + k, 0], xr)
         bf[leaves + k, 2] = max(bf[leaves + k, 2], xr)
     for k in range(nb):  # Floyd's heap construction per bucket
