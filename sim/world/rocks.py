@@ -8,7 +8,6 @@ from typing import TYPE_CHECKING
 
 import numba
 import numpy as np
-from scipy import special
 
 if TYPE_CHECKING:
     from sim.world.truth import GroundTruth
@@ -33,6 +32,8 @@ def cumulative_area_fraction(k: float, diameter_m: np.ndarray | float) -> np.nda
 
 def _count_antiderivative(q: float, d: np.ndarray) -> np.ndarray:
     """Antiderivative of ``exp(-q D) / D^2``: ``-exp(-q D) / D + q E1(q D)``."""
+    from scipy import special  # imported here: 0.3 s at start-up, and only a ground truth with rocks needs it
+
     d = np.asarray(d, dtype=float)
     return -np.exp(-q * d) / d + q * special.exp1(q * d)
 
