@@ -96,7 +96,7 @@ def flat_slice(
         if budget <= 0:
             status = RUNNING
             break
-        q = _select(x, xbits, pid, pord, count, lohi, dirty, buf, bufbits, mode, ix)
+        q = _select(x, xbits, pid, pord, pos, count, lohi, dirty, buf, bufbits, mode, ix)
         if width > 0:  # the cell's successors, its cost, the rows above and below: fetched meanwhile
             prefetch(succ, succ.shape[1] * q)
             prefetch(g, q)

@@ -9,6 +9,7 @@ from numba import njit
 from planner.bits import bits_float
 from planner.po_flat_index import CRIT, VALID, ix_insert, ix_move, ix_ready, ix_remove
 from planner.po_flat_index_query import ix_candidates, ix_range
+from planner.po_flat_queue import QNPEND, QPENDS, QT, QWIN, nq_fill, nq_first, nq_keep, nq_live, nq_note, nq_off
 from planner.po_reference import MODE_MATLAB
 
 #: Criteria columns of the pool (``g, h, e, s``).
@@ -131,7 +132,7 @@ def _inverse_span(lohi: np.ndarray, c: int) -> float:
 
 
 @njit(cache=True, inline="always")
-def _select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray, count: int,
+def _select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray, pos: np.ndarray, count: int,
             lohi: np.ndarray, dirty: np.ndarray, buf: np.ndarray, bufbits: np.ndarray, mode: int, ix: tuple) -> int:
     """The pool member the rule expands (see the module docstring); returns its cell.
 
@@ -141,6 +142,7 @@ def _select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray,
     :func:`planner.bits.float_bits` measured 45 % slower: the loops no longer vectorise).
     """
     if count == 1:
+        nq_off(ix[8])
         return pid[0]
     if mode == MODE_MATLAB:  # the smallest g, ties to the earliest entry
         best = 0
@@ -151,9 +153,11 @@ def _select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray,
     _refresh(xbits, count, lohi, dirty, ix)
     r0, r1, r2, r3 = _inverse_span(lohi, 0), _inverse_span(lohi, 1), _inverse_span(lohi, 2), _inverse_span(lohi, 3)
     if not (r0 < np.inf and r1 < np.inf and r2 < np.inf and r3 < np.inf):
+        nq_off(ix[8])
         return pid[_exact_argmin(x, pord, count, lohi, buf, np.inf, False)]  # a span below 2**-1024
     if ix_ready(x, count, lohi, r0, r1, r2, r3, ix):
-        return pid[_index_select(x, pord, lohi, r0, r1, r2, r3, buf, ix)]
+        return pid[_index_select(x, pid, pord, pos, count, lohi, r0, r1, r2, r3, buf, ix)]
+    nq_off(ix[8])
     _approx_scores(x, count, lohi, r0, r1, r2, r3, buf)
     k1 = _min_key(bufbits, count)
     limit = bits_float(k1 & ~_INDEX_MASK) + KEY_ROUNDING + SCORE_SLACK  # every score that can be the smallest is below
@@ -163,41 +167,42 @@ def _select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray,
 
 
 @njit(cache=True, inline="always")
-def _index_select(x: np.ndarray, pord: np.ndarray, lohi: np.ndarray, r0: float, r1: float, r2: float, r3: float,
-                  buf: np.ndarray, ix: tuple) -> int:
-    """Pool position of the selection through the score index (:mod:`planner.po_flat_index`): its
-    candidates scored afresh as the vector pass scores, then the same filter and exact re-scoring."""
-    hn, ixi, work = ix[1], ix[4], ix[6]
+def _index_select(x: np.ndarray, pid: np.ndarray, pord: np.ndarray, pos: np.ndarray, count: int, lohi: np.ndarray,
+                  r0: float, r1: float, r2: float, r3: float, buf: np.ndarray, ix: tuple) -> int:
+    """Pool position of the selection through the score index (:mod:`planner.po_flat_index`): the
+    queue of next choices while the ranges stay put (:mod:`planner.po_flat_queue`), else the
+    index's candidates within the queue's window, scored exactly, the least chosen (ties to the
+    earliest entry) and the others queued."""
+    hn, ixi, work, qf, qi = ix[1], ix[4], ix[6], ix[7], ix[8]
+    if nq_live(lohi, qf, qi):
+        for k in range(qi[QNPEND]):  # the members that entered since the last selection
+            v = qi[QPENDS + k]
+            p = pos[v]
+            if 0 <= p < count and pid[p] == v:
+                s = _exact_score(x, p, lohi)
+                if s < qf[QT]:
+                    nq_keep(s, p, x, pid, pord, qf, qi)
+        p = nq_first(x, pid, pord, pos, count, qf, qi)
+        if p >= 0:
+            return p
     b = ixi[CRIT]
-    ncand, best = ix_candidates(lohi[0, b], lohi[1, b], (r0, r1, r2, r3)[b], PRUNE_SLACK, ix, buf)
-    least = np.inf
+    slack = max(PRUNE_SLACK, qf[QWIN])
+    ncand, best = ix_candidates(lohi[0, b], lohi[1, b], (r0, r1, r2, r3)[b], slack, ix, buf)
     kept = 0
+    best_p = -1
+    best_score = np.inf
     for i in range(ncand):
-        if buf[i] <= best + PRUNE_SLACK:
+        if buf[i] <= best + slack:
             p = hn[0, work[1, i]]
-            sc = _approx_score(x, p, lohi[0, 0], lohi[0, 1], lohi[0, 2], lohi[0, 3], r0, r1, r2, r3)
+            sc = _exact_score(x, p, lohi)
             work[1, kept] = p
             buf[kept] = sc
             kept += 1
-            least = min(least, sc)
-    limit = least + SCORE_SLACK
-    near = 0
-    last = 0
-    for i in range(kept):
-        if buf[i] <= limit:
-            near += 1
-            last = work[1, i]
-    if near == 1:
-        return last
-    best_p = -1
-    best_score = np.inf
-    for i in range(kept):
-        if buf[i] <= limit:
-            p = work[1, i]
-            s = _exact_score(x, p, lohi)
-            if best_p < 0 or s < best_score or (s == best_score and pord[p] < pord[best_p]):
+            if best_p < 0 or sc < best_score or (sc == best_score and pord[p] < pord[best_p]):
                 best_p = p
-                best_score = s
+                best_score = sc
+    if qf[QWIN] > 0.0:
+        nq_fill(best_score, x, pid, pord, lohi, work[1], buf, kept, SCORE_SLACK, qf, qi)
     return best_p
 
 
@@ -244,6 +249,7 @@ def _pool_add(v: int, cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pid: 
     pord[count] = order_of[v]
     pos[v] = count
     ix_insert(v, count, cn, ix)
+    nq_note(v, ix[8])
     return count + 1
 
 

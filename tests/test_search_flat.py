@@ -88,7 +88,7 @@ class FlatOpenList:
         self.state[cell] = 0
 
     def select(self) -> int:
-        return int(_select(self.x, self.x.view(np.int64), self.pid, self.pord, self.count, self.lohi,
+        return int(_select(self.x, self.x.view(np.int64), self.pid, self.pord, self.pos, self.count, self.lohi,
                            self.dirty, self.buf, self.buf.view(np.int64), self.mode, self.ix))
 
     def pool(self) -> set[int]:
