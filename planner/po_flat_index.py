@@ -27,7 +27,7 @@ past the margin) or the slots run out. Per expansion, with ``m`` members in ``k`
 (the buckets whose sums come within the slack of the smallest, times the tree's depth, and their
 members that near); a rebuild costs ``O(m + k)``.
 
-Arrays (``ix`` is the tuple ``(hf, hn, bk, bf, ixi, ixf, work, qf, qi)``; ``n`` slots, ``B`` buckets at most):
+Arrays (``ix`` is the tuple ``(hf, hn, bk, bf, ixi, ixf, work, qf, qx, qi)``; ``n`` slots, ``B`` buckets at most):
 
 * ``hf`` (n, 2) float: per slot, the key ``K`` and the member's ``x_b`` (side by side: one cache line);
 * ``hn`` (3, n) int: ``hn[0, slot]`` the pool position of the member in a slot; ``hn[1, p]`` the
@@ -44,7 +44,7 @@ Arrays (``ix`` is the tuple ``(hf, hn, bk, bf, ixi, ixf, work, qf, qi)``; ``n`` 
   maximum of its children's (the fourth column pads a node to 32 bytes: two siblings share a
   cache line);
 * ``ixi``, ``ixf``: the scalars below; ``work`` (2, n) int: the search stack and the candidates;
-* ``qf``, ``qi``: the queue of next choices (:mod:`planner.po_flat_queue`).
+* ``qf``, ``qx``, ``qi``: the queue of next choices (:mod:`planner.po_flat_queue`).
 """
 
 from __future__ import annotations
@@ -239,7 +239,7 @@ def _sift_down(hf: np.ndarray, hn: np.ndarray, st: int, cnt: int, i: int) -> Non
 @njit(cache=True, inline="always")
 def _grow(k: int, ix: tuple) -> bool:
     """Move full bucket ``k`` to the end of the slots in use with twice the room; False if none is left."""
-    hf, hn, bk, _, ixi, _, _, _, _ = ix
+    hf, hn, bk, _, ixi, _, _, _, _, _ = ix
     cnt = bk[1, k]
     cap = 2 * bk[2, k] + 4
     dst = ixi[USED]
@@ -262,7 +262,7 @@ def _grow(k: int, ix: tuple) -> bool:
 def ix_insert(v: int, p: int, cn: np.ndarray, ix: tuple) -> None:
     """Member cell ``v`` at pool position ``p``, criteria ``cn[v]``, enters the index (if valid; a
     crowded end bucket or no room left invalidates it)."""
-    hf, hn, bk, bf, ixi, ixf, _, _, _ = ix
+    hf, hn, bk, bf, ixi, ixf, _, _, _, _ = ix
     if ixi[VALID] == 0:
         return
     b = ixi[CRIT]
@@ -295,7 +295,7 @@ def ix_insert(v: int, p: int, cn: np.ndarray, ix: tuple) -> None:
 @njit(cache=True, inline="always")
 def ix_remove(p: int, ix: tuple) -> None:
     """The member at pool position ``p`` leaves the index (if valid)."""
-    hf, hn, bk, bf, ixi, _, _, _, _ = ix
+    hf, hn, bk, bf, ixi, _, _, _, _, _ = ix
     if ixi[VALID] == 0:
         return
     k = hn[2, p]
@@ -331,7 +331,7 @@ def ix_build(x: np.ndarray, count: int, lohi: np.ndarray, r0: float, r1: float, 
              r3: float, b: int, ix: tuple) -> None:
     """Build the index over the ``count`` pool members, bucketing criterion ``b``, with the current
     ranges ``lohi`` and inverse spans ``r0 .. r3``."""
-    hf, hn, bk, bf, ixi, ixf, _, _, _ = ix
+    hf, hn, bk, bf, ixi, ixf, _, _, _, _ = ix
     n = hf.shape[0]
     for c in range(NCRIT):
         ixf[LO + c] = lohi[0, c]
@@ -405,7 +405,7 @@ def ix_ready(x: np.ndarray, count: int, lohi: np.ndarray, r0: float, r1: float, 
     (widened by ``1e-12``), bound every member's error, and the branch and bound uses them
     (:mod:`planner.po_flat_index_query`). A build happens when their spread exceeds the drift
     allowed; the bucketed criterion is then the one whose range has moved most often."""
-    _, _, _, _, ixi, ixf, _, _, _ = ix
+    _, _, _, _, ixi, ixf, _, _, _, _ = ix
     if ixi[VALID] == 0 and 2 * count < ixi[MINCOUNT]:
         return False  # a small pool: not even the rates are kept (they start at half the size)
     for c in range(NCRIT):

@@ -17,7 +17,7 @@ def ix_range(b: int, lohi: np.ndarray, ix: tuple) -> None:
     ``lohi[:, b]``, from the lowest and the highest non-empty buckets only (bucketing is monotone in
     ``x_b``, so they hold the extremes; the tree finds them: a node holds members when its root
     key is finite)."""
-    hf, _, bk, bf, ixi, _, _, _, _ = ix
+    hf, _, bk, bf, ixi, _, _, _, _, _ = ix
     if not bf[1, 1] < np.inf:
         return
     for end in range(2):  # 0: the lowest non-empty bucket and its minimum, 1: the highest and its maximum
@@ -45,7 +45,7 @@ def _explore(k: int, q: tuple, slack: float, best: float, ncand: int, ix: tuple,
     """Visit bucket ``k``'s heap nodes whose sum can be within ``slack`` of the best so far (the
     smallest upper bound of a sum seen); append the slots of those that can to ``work[1]`` and
     the lower bounds of their sums to ``buf``."""
-    hf, _, bk, bf, ixi, ixf, work, _, _ = ix
+    hf, _, bk, bf, ixi, ixf, work, _, _, _ = ix
     st = bk[0, k]
     cnt = bk[1, k]
     if cnt == 0:
@@ -101,7 +101,7 @@ def ix_candidates(lo_b: float, hi_b: float, r_b: float, slack: float, ix: tuple,
     keys (:func:`planner.po_flat_index.node_key`, three operations after the load instead of seven)
     against :func:`_cut`; their rounding differs from the sums' by about 1e-16, far inside the
     ``slack`` the caller leaves over its own."""
-    _, _, bk, bf, ixi, ixf, _, _, _ = ix
+    _, _, bk, bf, ixi, ixf, _, _, _, _ = ix
     leaves = ixi[LEAVES]
     stack = bk[3]  # nodes put aside, and their node keys in ixf[STACK:]
     best = np.inf

@@ -9,7 +9,22 @@ from numba import njit
 from planner.bits import bits_float
 from planner.po_flat_index import CRIT, VALID, ix_insert, ix_move, ix_ready, ix_remove
 from planner.po_flat_index_query import ix_candidates, ix_range
-from planner.po_flat_queue import QNPEND, QPENDS, QT, QWIN, nq_fill, nq_first, nq_keep, nq_live, nq_note, nq_off
+from planner.po_flat_queue import (
+    NQ_MOVED,
+    NQ_OFF,
+    QNPEND,
+    QPENDS,
+    QT,
+    QWIN,
+    nq_fill,
+    nq_first,
+    nq_keep,
+    nq_note,
+    nq_off,
+    nq_rescore,
+    nq_sort,
+    nq_state,
+)
 from planner.po_reference import MODE_MATLAB
 
 #: Criteria columns of the pool (``g, h, e, s``).
@@ -142,7 +157,7 @@ def _select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray,
     :func:`planner.bits.float_bits` measured 45 % slower: the loops no longer vectorise).
     """
     if count == 1:
-        nq_off(ix[8])
+        nq_off(ix[9])
         return pid[0]
     if mode == MODE_MATLAB:  # the smallest g, ties to the earliest entry
         best = 0
@@ -153,11 +168,11 @@ def _select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray,
     _refresh(xbits, count, lohi, dirty, ix)
     r0, r1, r2, r3 = _inverse_span(lohi, 0), _inverse_span(lohi, 1), _inverse_span(lohi, 2), _inverse_span(lohi, 3)
     if not (r0 < np.inf and r1 < np.inf and r2 < np.inf and r3 < np.inf):
-        nq_off(ix[8])
+        nq_off(ix[9])
         return pid[_exact_argmin(x, pord, count, lohi, buf, np.inf, False)]  # a span below 2**-1024
     if ix_ready(x, count, lohi, r0, r1, r2, r3, ix):
         return pid[_index_select(x, pid, pord, pos, count, lohi, r0, r1, r2, r3, buf, ix)]
-    nq_off(ix[8])
+    nq_off(ix[9])
     _approx_scores(x, count, lohi, r0, r1, r2, r3, buf)
     k1 = _min_key(bufbits, count)
     limit = bits_float(k1 & ~_INDEX_MASK) + KEY_ROUNDING + SCORE_SLACK  # every score that can be the smallest is below
@@ -170,19 +185,23 @@ def _select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray,
 def _index_select(x: np.ndarray, pid: np.ndarray, pord: np.ndarray, pos: np.ndarray, count: int, lohi: np.ndarray,
                   r0: float, r1: float, r2: float, r3: float, buf: np.ndarray, ix: tuple) -> int:
     """Pool position of the selection through the score index (:mod:`planner.po_flat_index`): the
-    queue of next choices while the ranges stay put (:mod:`planner.po_flat_queue`), else the
-    index's candidates within the queue's window, scored exactly, the least chosen (ties to the
-    earliest entry) and the others queued."""
-    hn, ixi, work, qf, qi = ix[1], ix[4], ix[6], ix[7], ix[8]
-    if nq_live(lohi, qf, qi):
+    queue of next choices while it holds one (:mod:`planner.po_flat_queue`; its entries scored
+    again when the ranges moved), else the index's candidates within the queue's window, scored
+    exactly, the least chosen (ties to the earliest entry) and the others queued."""
+    hn, ixi, work, qf, qx, qi = ix[1], ix[4], ix[6], ix[7], ix[8], ix[9]
+    state = nq_state(lohi, SCORE_SLACK, qf, qi)
+    if state != NQ_OFF:
+        if state == NQ_MOVED:  # the entries' scores with the new ranges
+            nq_rescore(lohi, qf, qx, qi)
+            nq_sort(qf, qx, qi)
         for k in range(qi[QNPEND]):  # the members that entered since the last selection
             v = qi[QPENDS + k]
             p = pos[v]
             if 0 <= p < count and pid[p] == v:
                 s = _exact_score(x, p, lohi)
                 if s < qf[QT]:
-                    nq_keep(s, p, x, pid, pord, qf, qi)
-        p = nq_first(x, pid, pord, pos, count, qf, qi)
+                    nq_keep(s, p, x, pid, pord, qf, qx, qi)
+        p = nq_first(x, pid, pord, pos, count, qf, qx, qi)
         if p >= 0:
             return p
     b = ixi[CRIT]
@@ -202,7 +221,7 @@ def _index_select(x: np.ndarray, pid: np.ndarray, pord: np.ndarray, pos: np.ndar
                 best_p = p
                 best_score = sc
     if qf[QWIN] > 0.0:
-        nq_fill(best_score, x, pid, pord, lohi, work[1], buf, kept, SCORE_SLACK, qf, qi)
+        nq_fill(best_score, x, pid, pord, lohi, work[1], buf, kept, SCORE_SLACK, qf, qx, qi)
     return best_p
 
 
@@ -249,7 +268,7 @@ def _pool_add(v: int, cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pid: 
     pord[count] = order_of[v]
     pos[v] = count
     ix_insert(v, count, cn, ix)
-    nq_note(v, ix[8])
+    nq_note(v, ix[9])
     return count + 1
 
 

@@ -1,32 +1,36 @@
-"""The next choices of the flat kernel's index selection (:mod:`planner.po_flat_pool`) while the
-pool's ranges stay put: a short sorted queue that answers most selections without the score
-index's branch and bound.
+"""The next choices of the flat kernel's index selection (:mod:`planner.po_flat_pool`): a short
+sorted queue that answers most selections without the score index's branch and bound.
 
-A member's exact score depends only on its criteria and the pool's ranges (the minimum and
-maximum of each criterion over the pool). While the eight range values stay exactly as they were,
-no member's score changes; a selection then only has to consider the members that entered since
-the last one. So when the index selects (:func:`planner.po_flat_pool._index_select`), its branch
-and bound is run with a wider slack, the ``window`` ``w``, and every member whose exact score is
-below ``T = s* + w`` (``s*`` the smallest, less :data:`planner.po_flat_pool.SCORE_SLACK`: the
-branch and bound's guarantee holds up to the scores' rounding) is kept here, sorted by
-``(score, entry order)``, at most :data:`QCAP` of them (past that, ``T`` is lowered to the first
-score not kept). The queue holds *every* member whose score is below ``T``:
+When the index selects (:func:`planner.po_flat_pool._index_select`), its branch and bound runs
+with a wider slack, the ``window`` ``w``, and every member whose exact score is below
+``T = s* + w`` (``s*`` the smallest, less :data:`planner.po_flat_pool.SCORE_SLACK`: the branch and
+bound's guarantee holds up to the scores' rounding) is kept here, sorted by ``(score, entry
+order)``, at most :data:`QCAP` of them (past that, ``T`` is lowered to the first score not kept).
+The queue holds *every* member whose score is below ``T``, and keeps holding them:
 
-* at a next selection with the same ranges (bit for bit), the members that entered meanwhile
-  (:func:`nq_note`, at most :data:`QPEND`) are scored exactly and kept if below ``T``;
+* the members that enter between two selections (:func:`nq_note`, at most :data:`QPEND`) are
+  scored exactly at the next one and kept if below ``T``;
+* a member's score depends only on its criteria and the pool's ranges. When the ranges move, every
+  score changes by a term per criterion that is linear in the member's value over the new range,
+  so by at least the sum of those terms' smaller ends, whatever the member: ``T`` is lowered by
+  that sum (:func:`nq_state`), the entries are scored again (:func:`nq_rescore`) and re-sorted, and
+  those no longer below ``T`` dropped (:func:`nq_sort`);
 * a kept member that left, or left and came back with other criteria or another entry order, is
   recognised when it comes first (its cell is no longer at its pool position with the same
-  criteria and order) and skipped;
+  criteria and order) and skipped; the first live entry stays first until it leaves, so a
+  selection changes nothing.
 
-so the first live entry is the exact argmin of ``(score, entry order)`` over the whole pool, the
-choice the vector pass makes. Ranges that moved, a queue run dry, too many entries between two
-selections, or a selection by another path (:func:`nq_off`) end it; the next index selection
-fills it again.
+So the first live entry is the exact argmin of ``(score, entry order)`` over the whole pool, the
+choice the vector pass makes. A queue run dry, too many entries between two selections, or a
+selection by another path (:func:`nq_off`) end it; the next index selection fills it again. On
+the 1000x1000 goal map (expansions 10-30 M, in stretches of 5 M) it answers 75-77 % of the
+selections (the ranges move at 25-27 % of them), and the index's branch and bound runs for the rest.
 
-Arrays (``nq`` is ``(qf, qi)``): ``qf`` float: the ranges of the fill (``lo`` then ``hi`` of each
-criterion), ``T``, the window, then per entry its score and its four criteria; ``qi`` int:
-validity, first and end entry, pending count, selections answered and fills so far, then per entry
-its cell and entry order, then the pending cells.
+Arrays (``nq`` is ``(qf, qx, qi)``): ``qf`` float: the ranges the scores were made with (``lo``
+then ``hi`` of each criterion), ``T``, the window, the entries' scores; ``qx`` (NCRIT, QCAP) the
+entries' criteria; ``qi`` int: validity, first and end entry, pending count, selections answered,
+fills and range moves followed so far, then per entry its cell and entry order, then the pending
+cells.
 """
 
 from __future__ import annotations
@@ -35,30 +39,35 @@ import numpy as np
 from numba import njit
 
 NCRIT = 4
-#: Entries kept at most.
-QCAP = 32
+#: Entries kept at most (goal map, following the moves, window 1e-3: 8 entries 0.840, 16 0.818, 32 0.836).
+QCAP = 16
 #: Members that may enter between two selections before the queue gives up (a cell has 8 successors).
 QPEND = 16
 #: Default window, in units of the normalised sum (0 turns the queue off). On the 1000x1000 goal map
 #: (``benchmarks/ab_kernel.py --b-options '{"window": W}'``, expansions 10-30 M, against the index
-#: without the queue): 3e-5 0.944, 1e-4 0.906, 3e-4 0.876, 1e-3 0.839, 3e-3 0.914, 1e-2 1.258.
+#: without the queue; 32 entries and the queue ending when the ranges move): 3e-5 0.944, 1e-4 0.906,
+#: 3e-4 0.876, 1e-3 0.839, 3e-3 0.914, 1e-2 1.258; following the moves, 16 entries: 3e-4 0.877,
+#: 1e-3 0.818, 3e-3 0.866.
 WINDOW = 1e-3
-#: ``qf`` slots: the fill's ranges (8), ``T``, the window, the entries' scores, their criteria (4 rows).
+#: ``qf`` slots: the ranges the scores were made with (8), ``T``, the window, the entries' scores.
 QLO, QHI, QT, QWIN, QSC = 0, 4, 8, 9, 10
-QX = QSC + QCAP
-QF_LEN = QX + NCRIT * QCAP
-#: ``qi`` slots: validity, first entry, end entry, pending count, hits, fills, cells, orders, pending.
-QVALID, QHEAD, QEND, QNPEND, QHITS, QFILLS, QCELL = 0, 1, 2, 3, 4, 5, 6
+QF_LEN = QSC + QCAP
+#: ``qi`` slots: validity, first entry, end entry, pending count, selections answered, fills, range
+#: moves followed; then the entries' cells, their entry orders, the pending cells.
+QVALID, QHEAD, QEND, QNPEND, QHITS, QFILLS, QMOVED, QCELL = 0, 1, 2, 3, 4, 5, 6, 7
 QORD = QCELL + QCAP
 QPENDS = QORD + QCAP
 QI_LEN = QPENDS + QPEND
+#: What :func:`nq_state` finds: no queue, the same ranges, or ranges that moved (the entries must be scored again).
+NQ_OFF, NQ_SAME, NQ_MOVED = 0, 1, 2
 
 
-def new_queue(window: float = WINDOW) -> tuple[np.ndarray, np.ndarray]:
-    """Arrays of an empty queue with the given window (0: never filled)."""
+def new_queue(window: float = WINDOW) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Arrays ``(qf, qx, qi)`` of an empty queue with the given window (0: never filled); ``qx``
+    (NCRIT, QCAP) holds the entries' criteria."""
     qf = np.zeros(QF_LEN)
     qf[QWIN] = max(float(window), 0.0)
-    return qf, np.zeros(QI_LEN, np.int64)
+    return qf, np.zeros((NCRIT, QCAP)), np.zeros(QI_LEN, np.int64)
 
 
 @njit(cache=True, inline="always")
@@ -75,9 +84,77 @@ def nq_note(v: int, qi: np.ndarray) -> None:
 
 @njit(cache=True, inline="always")
 def nq_off(qi: np.ndarray) -> None:
-    """End the queue (a selection by another path, or ranges that moved)."""
+    """End the queue (a selection by another path)."""
     qi[QVALID] = 0
     qi[QNPEND] = 0
+
+
+@njit(cache=True, inline="always")
+def _term(x: float, lo: float, span: float) -> float:
+    """A criterion's term of the normalised sum (none without a span)."""
+    return (x - lo) / span if span > 0 else 0.0
+
+
+@njit(cache=True, inline="always")
+def nq_state(lohi: np.ndarray, slack: float, qf: np.ndarray, qi: np.ndarray) -> int:
+    """Whether the queue can answer with the ranges ``lohi``: :data:`NQ_OFF`, :data:`NQ_SAME`, or
+    :data:`NQ_MOVED`. Ranges that moved change every score by a term per criterion, linear in the
+    member's value over the new range, so at least by the sum of those terms' smaller ends: ``T``
+    is lowered by that (and by ``slack``, the rounding) and the new ranges saved; the caller then
+    scores the entries again (:func:`nq_sort`)."""
+    if qi[QVALID] == 0:
+        qi[QNPEND] = 0
+        return NQ_OFF
+    same = True
+    for c in range(NCRIT):
+        same = same and lohi[0, c] == qf[QLO + c] and lohi[1, c] == qf[QHI + c]
+    if same:
+        return NQ_SAME
+    shift = 0.0
+    for c in range(NCRIT):
+        lo0, lo1 = qf[QLO + c], lohi[0, c]
+        s0, s1 = qf[QHI + c] - lo0, lohi[1, c] - lo1
+        at_lo = _term(lo1, lo1, s1) - _term(lo1, lo0, s0)
+        at_hi = _term(lohi[1, c], lo1, s1) - _term(lohi[1, c], lo0, s0)
+        shift += min(at_lo, at_hi)
+        qf[QLO + c] = lo1
+        qf[QHI + c] = lohi[1, c]
+    qf[QT] += shift - slack
+    qi[QMOVED] += 1
+    return NQ_MOVED
+
+
+@njit(cache=True, inline="always")
+def nq_rescore(lohi: np.ndarray, qf: np.ndarray, qx: np.ndarray, qi: np.ndarray) -> None:
+    """The entries' exact scores with the ranges ``lohi``: the operations of
+    :func:`planner.po_flat_pool._exact_score` in its order (criterion by criterion, each term
+    ``(x - lo) / span`` added to the sum), here one criterion at a time over all entries, so that
+    the divisions run as vectors."""
+    head, end = qi[QHEAD], qi[QEND]
+    for e in range(head, end):
+        qf[QSC + e] = 0.0
+    for c in range(NCRIT):
+        lo = lohi[0, c]
+        span = lohi[1, c] - lo
+        if span > 0:
+            for e in range(head, end):
+                qf[QSC + e] += (qx[c, e] - lo) / span
+
+
+@njit(cache=True, inline="always")
+def _copy(src: int, dst: int, qf: np.ndarray, qx: np.ndarray, qi: np.ndarray) -> None:
+    """Entry ``src`` into slot ``dst``."""
+    qf[QSC + dst] = qf[QSC + src]
+    for c in range(NCRIT):
+        qx[c, dst] = qx[c, src]
+    qi[QCELL + dst] = qi[QCELL + src]
+    qi[QORD + dst] = qi[QORD + src]
+
+
+@njit(cache=True, inline="always")
+def _after(i: int, s: float, o: int, qf: np.ndarray, qi: np.ndarray) -> bool:
+    """Whether entry ``i`` comes after score ``s`` and entry order ``o``."""
+    return qf[QSC + i] > s or (qf[QSC + i] == s and qi[QORD + i] > o)
 
 
 @njit(cache=True, inline="always")
@@ -92,18 +169,34 @@ def _exclude(s: float, qf: np.ndarray, qi: np.ndarray) -> None:
 
 
 @njit(cache=True, inline="always")
-def nq_keep(s: float, p: int, x: np.ndarray, pid: np.ndarray, pord: np.ndarray, qf: np.ndarray,
-          qi: np.ndarray) -> None:
+def nq_sort(qf: np.ndarray, qx: np.ndarray, qi: np.ndarray) -> None:
+    """Order the entries again by their new scores (insertion: they were nearly in order), and drop
+    those not below ``T``."""
+    head, end = qi[QHEAD], qi[QEND]
+    for i in range(head + 1, end):
+        s, o = qf[QSC + i], qi[QORD + i]
+        j = i
+        while j > head and _after(j - 1, s, o, qf, qi):
+            j -= 1
+        if j < i:
+            x0, x1, x2, x3, v = qx[0, i], qx[1, i], qx[2, i], qx[3, i], qi[QCELL + i]
+            for k in range(i, j, -1):
+                _copy(k - 1, k, qf, qx, qi)
+            qf[QSC + j] = s
+            qx[0, j], qx[1, j], qx[2, j], qx[3, j] = x0, x1, x2, x3
+            qi[QCELL + j] = v
+            qi[QORD + j] = o
+    _exclude(qf[QT], qf, qi)
+
+
+@njit(cache=True, inline="always")
+def nq_keep(s: float, p: int, x: np.ndarray, pid: np.ndarray, pord: np.ndarray, qf: np.ndarray, qx: np.ndarray,
+            qi: np.ndarray) -> None:
     """Keep the member at pool position ``p``, of exact score ``s < T``, in ``(score, order)`` order."""
     head, end = qi[QHEAD], qi[QEND]
     if end == QCAP and head > 0:  # move the live entries to the front
         for i in range(head, end):
-            j = i - head
-            qf[QSC + j] = qf[QSC + i]
-            for c in range(NCRIT):
-                qf[QX + c * QCAP + j] = qf[QX + c * QCAP + i]
-            qi[QCELL + j] = qi[QCELL + i]
-            qi[QORD + j] = qi[QORD + i]
+            _copy(i, i - head, qf, qx, qi)
         end -= head
         head = 0
         qi[QHEAD], qi[QEND] = head, end
@@ -116,16 +209,12 @@ def nq_keep(s: float, p: int, x: np.ndarray, pid: np.ndarray, pord: np.ndarray, 
         _exclude(last, qf, qi)
         end = qi[QEND]
     i = end
-    while i > head and (qf[QSC + i - 1] > s or (qf[QSC + i - 1] == s and qi[QORD + i - 1] > o)):
-        qf[QSC + i] = qf[QSC + i - 1]
-        for c in range(NCRIT):
-            qf[QX + c * QCAP + i] = qf[QX + c * QCAP + i - 1]
-        qi[QCELL + i] = qi[QCELL + i - 1]
-        qi[QORD + i] = qi[QORD + i - 1]
+    while i > head and _after(i - 1, s, o, qf, qi):
+        _copy(i - 1, i, qf, qx, qi)
         i -= 1
     qf[QSC + i] = s
     for c in range(NCRIT):
-        qf[QX + c * QCAP + i] = x[c, p]
+        qx[c, i] = x[c, p]
     qi[QCELL + i] = pid[p]
     qi[QORD + i] = o
     qi[QEND] = end + 1
@@ -133,7 +222,7 @@ def nq_keep(s: float, p: int, x: np.ndarray, pid: np.ndarray, pord: np.ndarray, 
 
 @njit(cache=True, inline="always")
 def nq_fill(least: float, x: np.ndarray, pid: np.ndarray, pord: np.ndarray, lohi: np.ndarray, cand: np.ndarray,
-            score: np.ndarray, ncand: int, slack: float, qf: np.ndarray, qi: np.ndarray) -> None:
+            score: np.ndarray, ncand: int, slack: float, qf: np.ndarray, qx: np.ndarray, qi: np.ndarray) -> None:
     """Fill the queue from a selection: ``cand[:ncand]`` the pool positions of every member whose
     exact score (``score[:ncand]``) is within the window of the smallest, ``least``, less ``slack``
     (the selected one among them: it stays first until it leaves the pool)."""
@@ -147,27 +236,13 @@ def nq_fill(least: float, x: np.ndarray, pid: np.ndarray, pord: np.ndarray, lohi
     qi[QVALID] = 1
     qi[QFILLS] += 1
     for i in range(ncand):
-        p = cand[i]
         if score[i] < qf[QT]:
-            nq_keep(score[i], p, x, pid, pord, qf, qi)
-
-
-@njit(cache=True, inline="always")
-def nq_live(lohi: np.ndarray, qf: np.ndarray, qi: np.ndarray) -> bool:
-    """Whether the queue can answer with these ranges (the fill's, bit for bit); it ends if not."""
-    if qi[QVALID] == 0:
-        qi[QNPEND] = 0
-        return False
-    for c in range(NCRIT):
-        if lohi[0, c] != qf[QLO + c] or lohi[1, c] != qf[QHI + c]:
-            nq_off(qi)
-            return False
-    return True
+            nq_keep(score[i], cand[i], x, pid, pord, qf, qx, qi)
 
 
 @njit(cache=True, inline="always")
 def nq_first(x: np.ndarray, pid: np.ndarray, pord: np.ndarray, pos: np.ndarray, count: int, qf: np.ndarray,
-             qi: np.ndarray) -> int:
+             qx: np.ndarray, qi: np.ndarray) -> int:
     """Pool position of the first live entry (the entries before it, gone from the pool, are
     dropped; the members that entered since the last selection are kept first, by the caller,
     which has the exact score: ``qi[QPENDS:QPENDS + qi[QNPEND]]``), or -1 when none is left (the
@@ -180,7 +255,7 @@ def nq_first(x: np.ndarray, pid: np.ndarray, pord: np.ndarray, pos: np.ndarray, 
         if 0 <= p < count and pid[p] == v and pord[p] == qi[QORD + e]:
             same = True
             for c in range(NCRIT):
-                same = same and x[c, p] == qf[QX + c * QCAP + e]
+                same = same and x[c, p] == qx[c, e]
             if same:  # stays first until it leaves: a selection changes nothing
                 qi[QHITS] += 1
                 return p

@@ -16,8 +16,8 @@ from planner.plan import prepare
 from planner.po_flat import FlatSearch
 from planner.po_flat_index import BUILDS, CRIT, LEAVES, LO, NBUCKETS, VALID, R, ix_build
 from planner.po_flat_index_query import ix_candidates
-from planner.po_flat_pool import PRUNE_SLACK, SCORE_SLACK
-from planner.po_flat_queue import QFILLS, QHITS, QVALID
+from planner.po_flat_pool import PRUNE_SLACK, SCORE_SLACK, _exact_score
+from planner.po_flat_queue import QCAP, QEND, QFILLS, QHITS, QMOVED, QSC, new_queue, nq_rescore
 
 #: Options that build the index on any pool of two or more (the planner's wait for 1,024 members),
 #: rebuilt at any move of the ranges or used with keys far off (a large error bound to carry), with
@@ -33,7 +33,7 @@ def check_index(ol: FlatOpenList) -> None:
     """A valid index holds exactly the pool, each bucket a heap on its keys, the keys the normalised
     sums with the ranges of the build, each leaf the range of its bucket's criterion and its root
     key, and every tree node the minima (and the largest criterion) of its children."""
-    hf, hn, bk, bf, ixi, ixf, _, _, _ = ol.ix
+    hf, hn, bk, bf, ixi, ixf, _, _, _, _ = ol.ix
     if not ixi[VALID]:
         return
     b, nb, leaves = int(ixi[CRIT]), int(ixi[NBUCKETS]), int(ixi[LEAVES])
@@ -137,41 +137,60 @@ def test_index_on_a_large_search_changes_nothing_and_is_used() -> None:
         assert fast.ix[4][BUILDS] > 0 and plain.ix[4][BUILDS] == 0
         assert a[1] == b[1] and np.array_equal(a[0], b[0])
         if mode == MODE_NORM:  # the queue answered some of the index's selections
-            qi = fast.ix[8]
+            qi = fast.ix[9]
             assert qi[QHITS] > 1000 and qi[QFILLS] > 0.1 * a[1], (int(qi[QHITS]), int(qi[QFILLS]), a[1])
             off = FlatSearch(*args, mode, min_count=64, window=0.0)
-            assert off.run_to_end()[1] == a[1] and off.ix[8][QHITS] == off.ix[8][QFILLS] == 0
+            assert off.run_to_end()[1] == a[1] and off.ix[9][QHITS] == off.ix[9][QFILLS] == 0
 
 
-def test_the_queue_answers_while_the_ranges_stay_put() -> None:
-    """Fixed ends of every criterion (two members never leave) and members entering and leaving in
-    between: the queue of next choices answers most selections, each the one from scratch, and a
-    selection repeated without a change answers the same; the ends moving ends the queue."""
+def test_queue_rescoring_is_the_exact_score() -> None:
+    """The queue's vector rescoring gives the reference's exact score bit for bit (it must: the
+    queue's order is the selection's), spans of zero included."""
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        qf, qx, qi = new_queue()
+        k = int(rng.integers(1, QCAP + 1))
+        qx[:, :k] = rng.random((4, k)) * 10.0 ** rng.integers(-3, 4, size=(4, 1))
+        lohi = np.zeros((4, 4))
+        lohi[0] = qx[:, :k].min(axis=1) - rng.random(4) * (rng.random(4) < 0.5)
+        lohi[1] = np.where(rng.random(4) < 0.2, lohi[0], qx[:, :k].max(axis=1) + rng.random(4))
+        qi[QEND] = k
+        nq_rescore(lohi, qf, qx, qi)
+        assert all(qf[QSC + e] == _exact_score(qx, e, lohi) for e in range(k))
+
+
+def test_the_queue_answers_and_follows_moving_ranges() -> None:
+    """Members entering and leaving between fixed ends of every criterion (two members that never
+    leave), then ends that move (members beyond them enter, and leave): the queue of next choices
+    answers most selections, each the one from scratch, a selection repeated without a change
+    answers the same, and the queue follows the moves (its entries scored again, its threshold
+    lowered by the bound) instead of ending."""
     rng = np.random.default_rng(11)
     n = 300
     ol = FlatOpenList(n, MODE_NORM, min_count=8, per_bucket=2, window=0.05)
     ol.enter(0, np.array([0.0, 1.0, 0.0, 1.0]), 0)
     ol.enter(1, np.array([1.0, 0.0, 1.0, 0.0]), 1)
     order = 2
-    for _ in range(2000):
-        live = np.flatnonzero(ol.state == 1)
-        if len(live) > 40 and rng.random() < 0.5:
-            ol.leave(int(ol.select()) if rng.random() < 0.7 else int(rng.choice(live[live > 1])))
-        else:
-            cell = int(rng.integers(2, n))
-            crit = np.round(rng.random(4) * 16) / 16 * 0.98 + 0.01  # inside the fixed ends; ties
-            ol.enter(cell, crit, order if ol.state[cell] != 1 else int(ol.order_of[cell]))
-            order += 1
-        cells = np.flatnonzero(ol.state == 1)
-        want = cells[select(ol.cn[cells], ol.order_of[cells], MODE_NORM)]
-        assert ol.select() == want and ol.select() == want
-    qi = ol.ix[8]
-    assert qi[QHITS] > 2000 and qi[QVALID] == 1
-    ol.enter(n - 1, np.array([2.0, 0.5, 0.5, 0.5]), order)  # a new maximum of g: every score changes
-    cells = np.flatnonzero(ol.state == 1)
-    hits = int(qi[QHITS])
-    assert ol.select() == cells[select(ol.cn[cells], ol.order_of[cells], MODE_NORM)]
-    assert qi[QHITS] == hits and qi[QVALID] == 1  # answered by a new fill, not by the old queue
+    qi = ol.ix[9]
+    for phase in range(2):
+        for _ in range(2000):
+            live = np.flatnonzero(ol.state == 1)
+            if len(live) > 40 and rng.random() < 0.5:
+                ol.leave(int(ol.select()) if rng.random() < 0.7 else int(rng.choice(live[live > 1])))
+            else:
+                cell = int(rng.integers(2, n))
+                crit = np.round(rng.random(4) * 16) / 16 * 0.48 + 0.01  # inside the ends, scoring below them; ties
+                if phase and rng.random() < 0.1:  # beyond an end, by a little
+                    crit[rng.integers(4)] = 1.0 + rng.random() * 0.01 if rng.random() < 0.5 else -rng.random() * 0.01
+                ol.enter(cell, crit, order if ol.state[cell] != 1 else int(ol.order_of[cell]))
+                order += 1
+            cells = np.flatnonzero(ol.state == 1)
+            want = cells[select(ol.cn[cells], ol.order_of[cells], MODE_NORM)]
+            assert ol.select() == want and ol.select() == want
+        if phase == 0:
+            assert qi[QHITS] > 2000 and qi[QMOVED] == 0
+            hits = int(qi[QHITS])
+    assert qi[QMOVED] > 100 and qi[QHITS] > hits + 1000, (int(qi[QMOVED]), int(qi[QHITS]), hits)
 
 
 @pytest.mark.parametrize("seed", range(4))
