@@ -9,7 +9,8 @@ turn in one process penalise the one with the larger working set); printed: the 
 per expansion over the expansions 0-100 k, 100 k-1 M, 1-2 M and 2-6 M, and each against the scan's.
 
 ``--ranges`` prints instead what the index relies on: how often each end of the open list's
-criterion ranges moves, at a few points of the search.
+criterion ranges moves, at a few points of the search; then, over the whole search with the
+planner's index, how many selections the queue of next choices answers (a few minutes).
 
 Run: ``python -m benchmarks.bench_score_index [--rounds N] [--ranges]``.
 """
@@ -20,6 +21,7 @@ import numpy as np
 
 from benchmarks.bench_scale import goal_search
 from benchmarks.common import configs_main, segment_times
+from planner.po_flat_queue import QCAP, QFILLS, QHITS, QMOVED, QWIN
 
 #: Configurations of :class:`planner.po_flat.FlatSearch`'s index; the last is the peer.
 CONFIGS = {
@@ -55,6 +57,24 @@ def ranges() -> None:
                 moved += now != prev
             prev = now
         print(f"{run.expansions:>11} {int(run.ints[3]):>6}  " + "  ".join(f"{m / 1999:6.1%}" for m in moved))
+    queue()
+
+
+def queue() -> None:
+    """With the planner's index, over 2 M expansions ending at a few points of the whole search: the
+    share of selections the queue of next choices answered, the fills (the index's branch and
+    bound) and the range moves it followed (:mod:`planner.po_flat_queue`)."""
+    run = goal_search("astar-norm")
+    qi = run.ix[9]
+    print(f"\nqueue of next choices (window {run.ix[7][QWIN]:g}, {QCAP} entries), per selection over 2 M expansions:")
+    print(f"{'expansions':>11} {'open':>6}  answered  fills  ranges moved")
+    for stop in (10_000_000, 40_000_000, 80_000_000, 120_000_000, 160_000_000, 195_000_000):
+        run.advance(stop - 2_000_000 - run.expansions)
+        before = qi[[QHITS, QFILLS, QMOVED]].copy()
+        done = run.expansions
+        run.advance(2_000_000)
+        d = (qi[[QHITS, QFILLS, QMOVED]] - before) / max(run.expansions - done, 1)
+        print(f"{run.expansions:>11} {int(run.ints[3]):>6}  {d[0]:8.1%}  {d[1]:5.1%}  {d[2]:12.1%}")
 
 
 def main() -> None:

@@ -23,8 +23,9 @@ The queue holds *every* member whose score is below ``T``, and keeps holding the
 So the first live entry is the exact argmin of ``(score, entry order)`` over the whole pool, the
 choice the vector pass makes. A queue run dry, too many entries between two selections, or a
 selection by another path (:func:`nq_off`) end it; the next index selection fills it again. On
-the 1000x1000 goal map (expansions 10-30 M, in stretches of 5 M) it answers 75-77 % of the
-selections (the ranges move at 25-27 % of them), and the index's branch and bound runs for the rest.
+the 1000x1000 goal map it answers 74.6-78.9 % of the selections up to 80 M expansions and
+56.3-59.8 % from 120 M on, where the ranges move at 60-63 % of them
+(``python -m benchmarks.bench_score_index --ranges``); the index's branch and bound runs for the rest.
 
 Arrays (``nq`` is ``(qf, qx, qi)``): ``qf`` float: the ranges the scores were made with (``lo``
 then ``hi`` of each criterion), ``T``, the window, the entries' scores; ``qx`` (NCRIT, QCAP) the
