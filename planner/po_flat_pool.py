@@ -16,6 +16,7 @@ from planner.po_flat_queue import (
     QPENDS,
     QT,
     QWIN,
+    norm_term,
     nq_fill,
     nq_first,
     nq_keep,
@@ -117,12 +118,11 @@ def _count_at_most(buf: np.ndarray, count: int, limit: float) -> int:
 
 @njit(cache=True, inline="always")
 def _exact_score(x: np.ndarray, i: int, lohi: np.ndarray) -> float:
-    """The reference's score of member ``i``: ``sum((x - lo) / span)`` over the criteria with a span."""
+    """The reference's score of member ``i``: ``sum((x - lo) / span)`` over the criteria with a span
+    (:func:`planner.po_flat_queue.norm_term`)."""
     score = 0.0
     for c in range(NCRIT):
-        span = lohi[1, c] - lohi[0, c]
-        if span > 0:
-            score += (x[c, i] - lohi[0, c]) / span
+        score += norm_term(x[c, i], lohi[0, c], lohi[1, c] - lohi[0, c])
     return score
 
 
@@ -151,7 +151,8 @@ def _select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray,
             lohi: np.ndarray, dirty: np.ndarray, buf: np.ndarray, bufbits: np.ndarray, mode: int, ix: tuple) -> int:
     """The pool member the rule expands (see the module docstring); returns its cell.
 
-    ``buf`` holds the approximate scores (pool-sized). ``xbits`` and ``bufbits`` are the int64 views
+    ``buf`` holds the approximate scores (pool-sized); ``pos`` the pool position of each cell (the
+    queue of next choices checks its entries with it). ``xbits`` and ``bufbits`` are the int64 views
     of ``x`` and ``buf``, made once by the caller: a view made here would cost reference counting
     per call, and the vector passes need them (reading the same doubles through
     :func:`planner.bits.float_bits` measured 45 % slower: the loops no longer vectorise).

@@ -24,7 +24,7 @@ So the first live entry is the exact argmin of ``(score, entry order)`` over the
 choice the vector pass makes. A queue run dry, too many entries between two selections, or a
 selection by another path (:func:`nq_off`) end it; the next index selection fills it again. On
 the 1000x1000 goal map it answers 74.6-78.9 % of the selections up to 80 M expansions and
-56.3-59.8 % from 120 M on, where the ranges move at 60-63 % of them
+56.3-59.8 % from 120 M on, where the ranges move at 59.8-63.0 % of them
 (``python -m benchmarks.bench_score_index --ranges``); the index's branch and bound runs for the rest.
 
 Arrays (``nq`` is ``(qf, qx, qi)``): ``qf`` float: the ranges the scores were made with (``lo``
@@ -91,8 +91,9 @@ def nq_off(qi: np.ndarray) -> None:
 
 
 @njit(cache=True, inline="always")
-def _term(x: float, lo: float, span: float) -> float:
-    """A criterion's term of the normalised sum (none without a span)."""
+def norm_term(x: float, lo: float, span: float) -> float:
+    """A criterion's term of the paper's normalised sum, ``(x - lo) / span`` (none without a span):
+    the one definition, for :func:`planner.po_flat_pool._exact_score` and the queue."""
     return (x - lo) / span if span > 0 else 0.0
 
 
@@ -115,8 +116,8 @@ def nq_state(lohi: np.ndarray, slack: float, qf: np.ndarray, qi: np.ndarray) -> 
     for c in range(NCRIT):
         lo0, lo1 = qf[QLO + c], lohi[0, c]
         s0, s1 = qf[QHI + c] - lo0, lohi[1, c] - lo1
-        at_lo = _term(lo1, lo1, s1) - _term(lo1, lo0, s0)
-        at_hi = _term(lohi[1, c], lo1, s1) - _term(lohi[1, c], lo0, s0)
+        at_lo = -norm_term(lo1, lo0, s0)  # the new term is 0 at the new minimum
+        at_hi = norm_term(lohi[1, c], lo1, s1) - norm_term(lohi[1, c], lo0, s0)
         shift += min(at_lo, at_hi)
         qf[QLO + c] = lo1
         qf[QHI + c] = lohi[1, c]
@@ -127,19 +128,17 @@ def nq_state(lohi: np.ndarray, slack: float, qf: np.ndarray, qi: np.ndarray) -> 
 
 @njit(cache=True, inline="always")
 def nq_rescore(lohi: np.ndarray, qf: np.ndarray, qx: np.ndarray, qi: np.ndarray) -> None:
-    """The entries' exact scores with the ranges ``lohi``: the operations of
-    :func:`planner.po_flat_pool._exact_score` in its order (criterion by criterion, each term
-    ``(x - lo) / span`` added to the sum), here one criterion at a time over all entries, so that
-    the divisions run as vectors."""
+    """The entries' exact scores with the ranges ``lohi``: the sums of
+    :func:`planner.po_flat_pool._exact_score` in its order (criterion by criterion), here one
+    criterion at a time over all entries, so that the divisions run as vectors."""
     head, end = qi[QHEAD], qi[QEND]
     for e in range(head, end):
         qf[QSC + e] = 0.0
     for c in range(NCRIT):
         lo = lohi[0, c]
         span = lohi[1, c] - lo
-        if span > 0:
-            for e in range(head, end):
-                qf[QSC + e] += (qx[c, e] - lo) / span
+        for e in range(head, end):
+            qf[QSC + e] += norm_term(qx[c, e], lo, span)
 
 
 @njit(cache=True, inline="always")
