@@ -88,14 +88,17 @@ from planner.grid import step_lengths_m
 from planner.po_flat import FlatSearch, flat_kernel
 from planner.po_front import _enter, _leave
 from planner.po_reference import (
+    AT_GOAL,
     MODE_MATLAB,
     MODE_NORM,
     MODE_PO,
+    SKIP,
     SlicedSearch,
     kernel_arrays,
     pareto_front,
     reference_kernel,
     select,
+    successor,
 )
 from planner.po_tree import _select_indexed, build_tree
 from planner.problem import SearchOutput, SearchProblem
@@ -140,17 +143,12 @@ def _paper_slice(
         budget -= 1
         found = False
         for d in range(8):
-            j = succ[q, d]
-            if j < 0:
+            j, ng, sj = successor(q, d, succ, goal, g[q], step, state, g, parent)
+            if sj == SKIP:
                 continue
-            if j == goal:
-                parent[j] = q
+            if sj == AT_GOAL:
                 found = True
                 break
-            ng = g[q] + step[d]
-            sj = state[j]
-            if sj != 0 and g[j] <= ng:
-                continue  # lines 13-14: same cell open/closed with a cost no larger
             if sj == 1:
                 _leave(j, keep_front, cn, state, infront, wl, omin, omax, fmin, fmax, rect, links,
                        leaf_of, width, k, stack_n, stack_b, out)

@@ -47,6 +47,15 @@ rules ``O(F)`` per entering successor below 256 front cells, above it one vector
 ``F / 7`` or so active tiles' boxes and the members of the few tiles (1-3 of about 200 on the goal
 map) whose box can hold an answer. The slice runs without numba's reference counting (see
 :func:`flat_slice`).
+Compile time: numba's ``inline="always"`` copies a helper's code into every call site, and the
+kernel's compile time grew faster than its code (cold, on this machine: 247 s for
+:func:`flat_slice`, most of it numba's own passes over the inlined code, not LLVM's). So each of the
+rules is reached from one call site (one for leaving the pool or the front, one for entering it;
+the dominated members are listed before they are absorbed), and the helpers that run seldom or
+do much per call (the index's build, a bucket's growth, a column's or bucket's range rescan, the
+branch and bound, the queue's fill, the heapsort of a long list) are called, compiled without
+reference counting too: 75 s, with the same expansions and ``benchmarks/ab_kernel.py`` within
+its run-to-run spread of the inlined version.
 Memory: about 150 bytes per grid cell (56 of them the index's), 12 more for ``astar-po``'s tiles,
 allocated lazily (``np.empty``).
 """
@@ -62,7 +71,28 @@ from planner.po_flat_front import _front_enter, _front_leave
 from planner.po_flat_index import new_index
 from planner.po_flat_pool import NCRIT, _pool_add, _pool_remove, _select
 from planner.po_flat_tiles import TILES_FROM, grid_width, new_tiles
-from planner.po_reference import MODE_NORM, SlicedSearch, kernel_arrays
+from planner.po_reference import AT_GOAL, MODE_NORM, SKIP, SlicedSearch, kernel_arrays, successor
+
+
+@njit(cache=True, inline="always")
+def _opened(j: int, counter: int, m: int, order_of: np.ndarray, state: np.ndarray) -> tuple[int, int]:
+    """Cell ``j`` opens (new, or closed and reopened): its entry order; the counter and open count."""
+    counter += 1
+    order_of[j] = counter
+    state[j] = 1
+    return counter, m + 1
+
+
+@njit(cache=True, inline="always")
+def _relaxed(j: int, q: int, d: int, ng: float, g: np.ndarray, parent: np.ndarray, cn: np.ndarray,
+             h: np.ndarray, e: np.ndarray, s_in: np.ndarray, use_solar: bool) -> None:
+    """Cell ``j`` is reached from ``q`` by move ``d`` at cost ``ng``: its cost, parent and criteria."""
+    g[j] = ng
+    parent[j] = q
+    cn[j, 0] = ng
+    cn[j, 1] = h[j]
+    cn[j, 2] = e[j]
+    cn[j, 3] = s_in[q, d] if use_solar else 0.0
 
 
 @njit(cache=True, _nrt=False)  # no reference counting: see the docstring
@@ -106,49 +136,47 @@ def flat_slice(
             if q + width < n:
                 prefetch(g, q + width)
                 prefetch(state, q + width)
-        if keep_front:
-            count = _front_leave(q, cn, order_of, x, pid, pord, pos, count, lohi, dirty, nxt, prv, n, tmp, ix, tl)
-        else:
-            count = _pool_remove(q, x, pid, pord, pos, count, lohi, dirty, ix)
         state[q] = 2
         m -= 1
         expansions += 1
         budget -= 1
-        found = False
         gq = g[q]
-        for d in range(8):
-            j = succ[q, d]
-            if j < 0:
-                continue
-            if j == goal:
-                parent[j] = q
-                found = True
-                break
-            ng = gq + step[d]
-            sj = state[j]
-            if sj != 0 and g[j] <= ng:
-                continue  # lines 13-14: same cell open/closed with a cost no larger
-            if sj == 1:
-                if keep_front:
+        found = False
+        if keep_front:  # the front's rules: each inlined once (one call site for leaving, one for
+            j = q  # entering), which halves the kernel's compile time; the selected cell leaves
+            sj = 1
+            ng = gq
+            for d in range(-1, 8):  # at d = -1, then its successors are relaxed
+                if d >= 0:
+                    j, ng, sj = successor(q, d, succ, goal, gq, step, state, g, parent)
+                    if sj == SKIP:
+                        continue
+                    if sj == AT_GOAL:
+                        found = True
+                        break
+                    if sj != 1:  # new, or closed and reopened (line 15)
+                        counter, m = _opened(j, counter, m, order_of, state)
+                if d < 0 or sj == 1:
                     count = _front_leave(j, cn, order_of, x, pid, pord, pos, count, lohi, dirty, nxt, prv, n,
                                          tmp, ix, tl)
-                else:
+                if d >= 0:
+                    _relaxed(j, q, d, ng, g, parent, cn, h, e, s_in, use_solar)
+                    count = _front_enter(j, cn, order_of, x, pid, pord, pos, count, lohi, dirty, nxt, prv, n,
+                                         tmp, ix, tl)
+        else:  # the open list's rules are small: the plain loop is faster (6 %, ab_kernel)
+            count = _pool_remove(q, x, pid, pord, pos, count, lohi, dirty, ix)
+            for d in range(8):
+                j, ng, sj = successor(q, d, succ, goal, gq, step, state, g, parent)
+                if sj == SKIP:
+                    continue
+                if sj == AT_GOAL:
+                    found = True
+                    break
+                if sj == 1:
                     count = _pool_remove(j, x, pid, pord, pos, count, lohi, dirty, ix)
-            else:  # new, or closed and reopened (line 15)
-                counter += 1
-                order_of[j] = counter
-                state[j] = 1
-                m += 1
-            g[j] = ng
-            parent[j] = q
-            cn[j, 0] = ng
-            cn[j, 1] = h[j]
-            cn[j, 2] = e[j]
-            cn[j, 3] = s_in[q, d] if use_solar else 0.0
-            if keep_front:
-                count = _front_enter(j, cn, order_of, x, pid, pord, pos, count, lohi, dirty, nxt, prv, n, tmp,
-                                     ix, tl)
-            else:
+                else:  # line 15
+                    counter, m = _opened(j, counter, m, order_of, state)
+                _relaxed(j, q, d, ng, g, parent, cn, h, e, s_in, use_solar)
                 count = _pool_add(j, cn, order_of, x, pid, pord, pos, count, lohi, dirty, ix)
         if found:
             status = FOUND

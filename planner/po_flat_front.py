@@ -201,33 +201,31 @@ def _front_enter(v: int, cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pi
     """Open cell ``v`` (criteria in ``cn[v]``) joins the front or the list of a front cell that
     dominates it; returns the new front size."""
     a0, a1, a2, a3 = cn[v, 0], cn[v, 1], cn[v, 2], cn[v, 3]
-    head = n + v
     if tiles_due(count, tl):
         tiles_follow(count, pid, cn, tl)
     if tiles_live(tl):
         w, d = tile_query(a0, a1, a2, a3, cn, tl, tmp)
+    else:
+        w, d, top = _scan(x, count, a0, a1, a2, a3, True)
         if w >= 0:
-            _link_after(nxt, prv, n + w, v)
-            pos[v] = -1
-            return count
-        nxt[head] = head
-        prv[head] = head
-        for k in range(d):
-            count = _absorb(tmp[k], cn, x, pid, pord, pos, count, lohi, dirty, nxt, prv, n, head, ix, tl)
-        return _join(v, cn, order_of, x, pid, pord, pos, count, lohi, dirty, ix, tl)
-    w, d, top = _scan(x, count, a0, a1, a2, a3, True)
+            w = pid[w]
+        else:  # the dominated members' cells, descending from the last: absorbing one moves a
+            k = 0  # member from above, where none is dominated, into its hole, so listing them
+            i = top  # first and absorbing them in turn is what absorbing them while scanning was
+            while k < d:
+                if _dominated_member(x, i, a0, a1, a2, a3):
+                    tmp[k] = pid[i]
+                    k += 1
+                i -= 1
     if w >= 0:
-        _link_after(nxt, prv, n + pid[w], v)
+        _link_after(nxt, prv, n + w, v)
         pos[v] = -1
         return count
+    head = n + v
     nxt[head] = head
     prv[head] = head
-    i = top  # descending from the last dominated member: one moved into a hole comes from above,
-    while d > 0:  # where none is dominated; stop at the d-th
-        if _dominated_member(x, i, a0, a1, a2, a3):
-            d -= 1
-            count = _absorb(pid[i], cn, x, pid, pord, pos, count, lohi, dirty, nxt, prv, n, head, ix, tl)
-        i -= 1
+    for k in range(d):  # one call site each for the absorption and the joining: each is inlined once
+        count = _absorb(tmp[k], cn, x, pid, pord, pos, count, lohi, dirty, nxt, prv, n, head, ix, tl)
     return _join(v, cn, order_of, x, pid, pord, pos, count, lohi, dirty, ix, tl)
 
 
@@ -271,6 +269,12 @@ def _lex_sort(a: np.ndarray, nc: int, cn: np.ndarray) -> None:
                 j -= 1
             a[j + 1] = z
         return
+    _heap_sort(a, nc, cn)
+
+
+@njit(cache=True, _nrt=False)  # called, not inlined: see "Compile time" in planner.po_flat
+def _heap_sort(a: np.ndarray, nc: int, cn: np.ndarray) -> None:
+    """:func:`_lex_sort` of a long list (heapsort)."""
     for root in range(nc // 2 - 1, -1, -1):
         _sift_down(a, root, nc, cn)
     for end in range(nc - 1, 0, -1):

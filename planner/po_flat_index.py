@@ -236,7 +236,7 @@ def _sift_down(hf: np.ndarray, hn: np.ndarray, st: int, cnt: int, i: int) -> Non
         i = c
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)  # called, not inlined: see "Compile time" in planner.po_flat
 def _grow(k: int, ix: tuple) -> bool:
     """Move full bucket ``k`` to the end of the slots in use with twice the room; False if none is left."""
     hf, hn, bk, _, ixi, _, _, _, _, _ = ix
@@ -326,7 +326,7 @@ def ix_move(src: int, dst: int, ix: tuple) -> None:
     hn[2, dst] = hn[2, src]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)  # called, not inlined: see "Compile time" in planner.po_flat
 def ix_build(x: np.ndarray, count: int, lohi: np.ndarray, r0: float, r1: float, r2: float,
              r3: float, b: int, ix: tuple) -> None:
     """Build the index over the ``count`` pool members, bucketing criterion ``b``, with the current

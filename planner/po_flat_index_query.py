@@ -11,7 +11,7 @@ from planner.bits import prefetch
 from planner.po_flat_index import LEAVES, SHIFT_HI, SHIFT_LO, STACK, key_gap, node_gap, node_key, query_terms
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)  # called, not inlined: see "Compile time" in planner.po_flat
 def ix_range(b: int, lohi: np.ndarray, ix: tuple) -> None:
     """Exact min and max of criterion ``b`` over the members, and how many attain each, into
     ``lohi[:, b]``, from the lowest and the highest non-empty buckets only (bucketing is monotone in
@@ -85,7 +85,7 @@ def _cut(best: float, slack: float, q: tuple, shift_lo: float) -> float:
     return best + slack + q[5] - shift_lo
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)  # called, not inlined: see "Compile time" in planner.po_flat
 def ix_candidates(lo_b: float, hi_b: float, r_b: float, slack: float, ix: tuple, buf: np.ndarray) -> tuple[int, float]:
     """Branch and bound over the tree of buckets (the child with the smaller bound first, nodes
     whose lower bound exceeds the best upper bound found plus ``slack`` cut): ``(candidates,

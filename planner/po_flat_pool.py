@@ -54,7 +54,7 @@ def _okey(b: int) -> int:
     return b ^ ((b >> 63) & _SIGN_FLIP)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)  # called, not inlined: see "Compile time" in planner.po_flat
 def _column_range(xbits: np.ndarray, c: int, count: int, lohi: np.ndarray) -> None:
     """Exact min and max of column ``c`` over the ``count`` members into ``lohi[:2, c]`` and how many
     members attain each into ``lohi[2:, c]``: vector passes over the integer keys of the doubles

@@ -220,7 +220,7 @@ def nq_keep(s: float, p: int, x: np.ndarray, pid: np.ndarray, pord: np.ndarray, 
     qi[QEND] = end + 1
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)  # called, not inlined: see "Compile time" in planner.po_flat
 def nq_fill(least: float, x: np.ndarray, pid: np.ndarray, pord: np.ndarray, lohi: np.ndarray, cand: np.ndarray,
             score: np.ndarray, ncand: int, slack: float, qf: np.ndarray, qx: np.ndarray, qi: np.ndarray) -> None:
     """Fill the queue from a selection: ``cand[:ncand]`` the pool positions of every member whose

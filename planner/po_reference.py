@@ -16,6 +16,31 @@ MODE_PO = 1
 MODE_MATLAB = 2
 
 
+#: :func:`successor`'s kind of a move that reaches no cell, or a cell it does not improve (lines
+#: 13-14 of Alg. 1), and of the move onto the goal.
+SKIP = -1
+AT_GOAL = -2
+
+
+@njit(cache=True, inline="always")
+def successor(q: int, d: int, succ: np.ndarray, goal: int, gq: float, step: np.ndarray, state: np.ndarray,
+              g: np.ndarray, parent: np.ndarray) -> tuple[int, float, int]:
+    """Move ``d`` from the expanded cell ``q`` (cost ``gq``): ``(j, cost, kind)``, the cell, its cost
+    through ``q`` and ``kind``: the cell's state (0 new, 1 open, 2 closed and to reopen) when the
+    move improves it, else :data:`SKIP` or :data:`AT_GOAL` (the goal's parent is then ``q``)."""
+    j = int(succ[q, d])
+    if j < 0:
+        return j, 0.0, SKIP
+    if j == goal:
+        parent[j] = q
+        return j, 0.0, AT_GOAL
+    ng = gq + step[d]
+    sj = int(state[j])
+    if sj != 0 and g[j] <= ng:
+        return j, ng, SKIP
+    return j, ng, sj
+
+
 def kernel_arrays(succ: np.ndarray, step: np.ndarray, h: np.ndarray, e: np.ndarray,
                   s_in: np.ndarray) -> tuple[np.ndarray, ...]:
     """The map's inputs of the paper's kernels in the one form they are compiled for: contiguous,
@@ -308,16 +333,12 @@ def reference_kernel(
             fcount = _front_remove(cn, front, fpos, witness, fcount, q, open_nodes, m)
         expansions += 1
         for k in range(8):
-            j = succ[q, k]
-            if j < 0:
+            j, ng, kind = successor(q, k, succ, goal, g[q], step, state, g, parent)
+            if kind == SKIP:
                 continue
-            if j == goal:
-                parent[j] = q
+            if kind == AT_GOAL:
                 found = True
                 break
-            ng = g[q] + step[k]
-            if state[j] != 0 and g[j] <= ng:
-                continue  # lines 13-14: same cell open/closed with a cost no larger
             if state[j] == 1 and keep_front:
                 fcount = _front_remove(cn, front, fpos, witness, fcount, j, open_nodes, m)
             g[j] = ng
