@@ -14,6 +14,7 @@ episodes in the JSON (``"complete": false``) and a finished ``.rrd``.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib.util
 import json
 import os
@@ -139,8 +140,17 @@ class _RunFiles(RunObserver):
         self.write(False)
 
     def simulating(self, algorithm: str, path_index: int, path: Any) -> None:
-        self._status = self.err.status(f"simulating {algorithm} path {path_index} ({path.length_m:.0f} m)...")
-        self._status.start()
+        # rich.status is imported by run() before any work: imported here, at the first episode, it
+        # imports rich.table, and a Ctrl-C then (the tests send one) inside a dataclass field's
+        # __set_name__ reached the command as a RuntimeError (Python 3.11 wraps it) and a traceback
+        status = self.err.status(f"simulating {algorithm} path {path_index} ({path.length_m:.0f} m)...")
+        try:
+            status.start()
+        except BaseException:  # a Ctrl-C inside start(): stopping a display started in part fails
+            with contextlib.suppress(Exception):  # (rich pops a render hook it never pushed)
+                status.stop()
+            raise
+        self._status = status
 
     def simulated(self, index: int, comparison: Any) -> None:
         if self._status is not None:
@@ -171,6 +181,7 @@ def run(args: argparse.Namespace) -> int:
     """Run ``rover run``; see the module docstring."""
     import dataclasses
 
+    import rich.status  # noqa: F401  (now, not at the first episode: see _RunFiles.simulating)
     from rich.console import Console
 
     from planner.rover import RoverParams
