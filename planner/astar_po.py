@@ -258,14 +258,17 @@ def paper_kernel(
 
 
 @functools.cache
-def _warm_up() -> None:
-    """Compile (or load from the cache) both kernels for the planner's argument types."""
+def _warm_up(kernel: str) -> None:
+    """Compile (or load from the cache) ``kernel`` (one of :data:`KERNELS`) for the planner's
+    argument types; only that one (the tree kernel would add about 45 s to a cold first search)."""
     succ = np.full((4, 8), -1, np.int32)
     succ[0, 4], succ[1, 6] = 1, 3
     for solar in (False, True):
         for mode in (MODE_NORM, MODE_PO):
-            paper_kernel(succ, np.ones(8), np.zeros(4), np.zeros(4), np.zeros((4, 8)), solar, 0, 3, mode, 2)
-            flat_kernel(succ, np.ones(8), np.zeros(4), np.zeros(4), np.zeros((4, 8)), solar, 0, 3, mode)
+            if kernel == "tree":
+                paper_kernel(succ, np.ones(8), np.zeros(4), np.zeros(4), np.zeros((4, 8)), solar, 0, 3, mode, 2)
+            else:
+                flat_kernel(succ, np.ones(8), np.zeros(4), np.zeros(4), np.zeros((4, 8)), solar, 0, 3, mode)
 
 
 def criteria_layers(problem: SearchProblem) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
@@ -300,7 +303,7 @@ def _run(problem: SearchProblem, mode: int, name: str, time_limit_s: float | Non
     check_stop_options(time_limit_s, should_stop)
     if kernel not in KERNELS:
         raise InputError(f"unknown kernel {kernel!r} (choose from {', '.join(KERNELS)})")
-    _warm_up()
+    _warm_up(kernel)
     args = (*kernel_inputs(problem), mode)
     use_solar = args[5]
     t0 = time.perf_counter()
