@@ -48,14 +48,16 @@ rules ``O(F)`` per entering successor below 256 front cells, above it one vector
 map) whose box can hold an answer. The slice runs without numba's reference counting (see
 :func:`flat_slice`).
 Compile time: numba's ``inline="always"`` copies a helper's code into every call site, and the
-kernel's compile time grew faster than its code (cold, on this machine: 247 s for
-:func:`flat_slice`, most of it numba's own passes over the inlined code, not LLVM's). So each of the
-rules is reached from one call site (one for leaving the pool or the front, one for entering it;
-the dominated members are listed before they are absorbed), and the helpers that run seldom or
-do much per call (the index's build, a bucket's growth, a column's or bucket's range rescan, the
+kernel's compile time grew faster than its code (about 4 minutes for :func:`flat_slice` on a cold
+cache, most of it in numba's own passes over the inlined code, not in LLVM). So each of the rules
+is reached from one call site (one for leaving the pool or the front, one for entering it; the
+dominated members are listed before they are absorbed), and the helpers that run seldom or do
+much per call (the index's build, a bucket's growth, a column's or bucket's range rescan, the
 branch and bound, the queue's fill, the heapsort of a long list) are called, compiled without
-reference counting too: 75 s, with the same expansions and ``benchmarks/ab_kernel.py`` within
-its run-to-run spread of the inlined version.
+reference counting too. The first ``astar-norm`` search on a cold cache then took 81.1 s instead
+of 221.8 s (``python -m benchmarks.bench_first_plan --cold``; part of it is that the tree kernel
+is no longer warmed up with it), with the same search states and ``benchmarks/ab_kernel.py``
+within its run-to-run spread of the inlined version.
 Memory: about 150 bytes per grid cell (56 of them the index's), 12 more for ``astar-po``'s tiles,
 allocated lazily (``np.empty``).
 """
