@@ -260,7 +260,7 @@ def paper_kernel(
 @functools.cache
 def _warm_up(kernel: str) -> None:
     """Compile (or load from the cache) ``kernel`` (one of :data:`KERNELS`) for the planner's
-    argument types; only that one (the tree kernel would add about 45 s to a cold first search)."""
+    argument types, and only that one: a search never compiles the kernel it does not run."""
     succ = np.full((4, 8), -1, np.int32)
     succ[0, 4], succ[1, 6] = 1, 3
     for solar in (False, True):

@@ -48,13 +48,14 @@ rules ``O(F)`` per entering successor below 256 front cells, above it one vector
 map) whose box can hold an answer. The slice runs without numba's reference counting (see
 :func:`flat_slice`).
 Compile time: numba's ``inline="always"`` copies a helper's code into every call site, and the
-kernel's compile time grew faster than its code (about 4 minutes for :func:`flat_slice` on a cold
-cache, most of it in numba's own passes over the inlined code, not in LLVM). So each of the rules
-is reached from one call site (one for leaving the pool or the front, one for entering it; the
-dominated members are listed before they are absorbed), and the helpers that run seldom or do
-much per call (the index's build, a bucket's growth, a column's or bucket's range rescan, the
-branch and bound, the queue's fill, the heapsort of a long list) are called, compiled without
-reference counting too. The first ``astar-norm`` search on a cold cache then took 81.1 s instead
+kernel's compile time grew faster than its code (numba's pipeline timings,
+``flat_slice.overloads[sig].metadata["pipeline_times"]``, put most of it in numba's own passes
+over the inlined code, not in LLVM). So each of the rules is reached from one call site (the
+slice's loop leaves the pool or the front at one and enters it at one; the dominated members are
+listed before they are absorbed), and the helpers that run seldom or do much per call (the
+index's build, a bucket's growth, a column's or bucket's range rescan, the branch and bound, the
+queue's fill, the heapsort of a long list) are called, compiled without reference counting too.
+The first ``astar-norm`` search on a cold cache then took 81.1 s instead
 of 221.8 s (``python -m benchmarks.bench_first_plan --cold``; part of it is that the tree kernel
 is no longer warmed up with it), with the same search states and ``benchmarks/ab_kernel.py``
 within its run-to-run spread of the inlined version.
@@ -146,7 +147,7 @@ def flat_slice(
         found = False
         if keep_front:  # the front's rules: each inlined once (one call site for leaving, one for
             j = q  # entering), which halves the kernel's compile time; the selected cell leaves
-            sj = 1
+            sj = 1  # (sj and ng are set here for numba's typing only: read from d = 0 on)
             ng = gq
             for d in range(-1, 8):  # at d = -1, then its successors are relaxed
                 if d >= 0:
@@ -165,7 +166,8 @@ def flat_slice(
                     _relaxed(j, q, d, ng, g, parent, cn, h, e, s_in, use_solar)
                     count = _front_enter(j, cn, order_of, x, pid, pord, pos, count, lohi, dirty, nxt, prv, n,
                                          tmp, ix, tl)
-        else:  # the open list's rules are small: the plain loop is faster (6 %, ab_kernel)
+        else:  # the open list's rules are small: this plain loop is faster (the loop above, for both
+            # rules, took 1.066-1.069x as long per expansion in two runs of ab_kernel)
             count = _pool_remove(q, x, pid, pord, pos, count, lohi, dirty, ix)
             for d in range(8):
                 j, ng, sj = successor(q, d, succ, goal, gq, step, state, g, parent)

@@ -3,6 +3,9 @@ scores re-checked exactly) against recomputing the front and the normalisation f
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 from helpers import random_open_list_steps, random_scenario
@@ -204,3 +207,14 @@ def test_spans_too_small_to_invert_fall_back_to_exact_scores() -> None:
         for mode in (MODE_NORM, MODE_PO):
             ref, flat = reference_kernel(*args, mode, False), flat_kernel(*args, mode)
             assert flat[1] == ref[1] and np.array_equal(flat[0], ref[0])
+
+
+def test_a_search_compiles_only_the_kernel_it_runs() -> None:
+    """A fresh process's ``astar-norm`` and ``astar-po`` load or compile the flat kernel and never
+    the tree kernel (whose cold compile would add tens of seconds to a first search)."""
+    code = ("from planner.plan import plan, prepare; from planner.scenarios import load_scenario; "
+            "from planner import astar_po, po_flat; p = prepare(load_scenario('paper-sim:0')); "
+            "[plan(p, a) for a in ('astar-norm', 'astar-po')]; "
+            "print(len(po_flat.flat_slice.signatures), len(astar_po._paper_slice.signatures))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert int(out[0]) >= 1 and int(out[1]) == 0, out
