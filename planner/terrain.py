@@ -14,6 +14,7 @@ from __future__ import annotations
 import logging
 
 import numpy as np
+from numba import njit
 
 from planner.errors import InputError
 
@@ -114,13 +115,41 @@ def free_cells_connected(free: np.ndarray, start: tuple[int, int], goal: tuple[i
     4-connectivity is used: with the corner rule every diagonal move passes through two free side
     cells, so 4-connected is exactly connected-without-corner-cutting (and implies connected with
     corner cutting).
-    """
-    from scipy import ndimage  # imported here: it costs 0.6 s at start-up (every sweep worker)
 
+    A compiled flood fill from ``start`` (:func:`_reaches4`), which stops when it reaches ``goal``;
+    ``scipy.ndimage.label`` answers the same (the tests compare them), but importing
+    ``scipy.ndimage`` costs 0.30-0.38 s (``python -X importtime -c "import numpy, scipy.ndimage"``)
+    at every start of a planning command or sweep.
+    """
+    free = np.ascontiguousarray(free, dtype=np.bool_)
     if not (free[start] and free[goal]):
         return False
-    labels, _ = ndimage.label(free)
-    return bool(labels[start] == labels[goal])
+    return bool(_reaches4(free, int(start[0]), int(start[1]), int(goal[0]), int(goal[1])))
+
+
+@njit(cache=True)
+def _reaches4(free: np.ndarray, r0: int, c0: int, r1: int, c1: int) -> bool:
+    """Depth-first flood fill of the 4-connected free cells from ``(r0, c0)``: whether it reaches
+    ``(r1, c1)``. Every cell is pushed at most once (marked when pushed), so the stack needs one
+    slot per cell."""
+    rows, cols = free.shape
+    seen = np.zeros((rows, cols), np.bool_)
+    stack = np.empty((rows * cols, 2), np.int64)
+    seen[r0, c0] = True
+    stack[0, 0], stack[0, 1] = r0, c0
+    top = 1
+    while top > 0:
+        top -= 1
+        r, c = stack[top, 0], stack[top, 1]
+        if r == r1 and c == c1:
+            return True
+        for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1)):
+            rr, cc = r + dr, c + dc
+            if 0 <= rr < rows and 0 <= cc < cols and free[rr, cc] and not seen[rr, cc]:
+                seen[rr, cc] = True
+                stack[top, 0], stack[top, 1] = rr, cc
+                top += 1
+    return False
 
 
 def random_obstacles(

@@ -4,10 +4,27 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy import ndimage
 
 from planner.errors import InputError
 from planner.scenarios import MARS_RELIEF_M, PAPER_SIM_RELIEF_M, load_scenario
 from planner.terrain import free_cells_connected
+
+
+@settings(deadline=None)  # the first example loads the compiled flood fill
+@given(st.integers(1, 12), st.integers(1, 12), st.floats(0.0, 0.7), st.integers(0, 2**32 - 1))
+def test_free_cells_connected_agrees_with_ndimage_label(rows: int, cols: int, rock: float, seed: int) -> None:
+    """The flood fill answers what 4-connected labelling answers, for every pair of cells."""
+    rng = np.random.default_rng(seed)
+    free = rng.random((rows, cols)) >= rock
+    labels, _ = ndimage.label(free)
+    cells = [(r, c) for r in range(rows) for c in range(cols)]
+    a = cells[rng.integers(len(cells))]
+    for b in cells:
+        want = bool(free[a] and free[b] and labels[a] == labels[b])
+        assert free_cells_connected(free, a, b) is want, (a, b)
 
 
 def test_free_cells_connected_is_four_connected() -> None:
