@@ -99,7 +99,10 @@ def _min_key(bits: np.ndarray, count: int) -> int:
     """Smallest key ``(bits[i] with the low INDEX_BITS replaced by i)`` of ``count`` non-negative
     doubles (``bits``: their int64 view): one vector pass. Non-negative doubles order as their bits
     do, so the key orders the members by their value rounded down by at most
-    :data:`KEY_ROUNDING`, then by position."""
+    :data:`KEY_ROUNDING`, then by position. (The smallest double taken in the scores' own pass
+    instead, with a count of the near ones and the last of their positions in a second, is a
+    pass fewer, but numba does not vectorise that minimum: ``benchmarks/ab_kernel.py --rule
+    astar-po`` read 1.727 over expansions 1-3 M.)"""
     k1 = np.int64(INF_BITS)
     for i in range(count):
         key = (bits[i] & ~_INDEX_MASK) | (i & _INDEX_MASK)
