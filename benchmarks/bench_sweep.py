@@ -12,13 +12,14 @@ are bounded by that fixed cost, longer ones less. Cases:
   each of the 8 terrains, no Mars, so the items are of similar size; ``--sim-environments`` for
   another subset: with few items the last one runs alone and bounds the speed-up).
 
+``--figures`` keeps the PNG figures (the command's default; with 2 workers two processes draw them).
 Every case runs ``--repeat`` times, 1 and 2 workers alternating, and prints each run's wall time,
 its CPU time (user + sys of all its processes), CPU / wall (the parallelism the machine gave), the
 load average before it and, on Linux, the CPU that other processes used meanwhile (``other``, from
 ``/proc/stat``): on a shared machine a ratio means something only when ``other`` is near 0. The
 summary line gives the medians and their ratio.
 
-Run: ``python -m benchmarks.bench_sweep [--runs R] [--repeat N] [--skip-sim | --only-sim]``.
+Run: ``python -m benchmarks.bench_sweep [--runs R] [--repeat N] [--skip-sim | --only-sim] [--figures]``.
 """
 
 from __future__ import annotations
@@ -52,16 +53,16 @@ def load_average() -> float | None:
         return None
 
 
-def wall(args: list[str], workers: int) -> tuple[float, float, float | None]:
+def wall(args: list[str], workers: int, figures: bool = False) -> tuple[float, float, float | None]:
     """Wall time, CPU time (all processes) and the other processes' CPU time during ``rover reproduce
-    ARGS --workers W`` into a fresh folder.
+    ARGS --workers W`` into a fresh folder (with ``--no-figures`` unless ``figures``).
 
     CPU / wall is the parallelism the machine actually gave: near 1 on two workers means another
     job held the second core, and the wall-clock ratio then says nothing about the code.
     """
     with tempfile.TemporaryDirectory() as tmp:
-        cmd = [sys.executable, "-m", "sim.cli", "reproduce", *args, "--no-figures", "--workers", str(workers),
-               "--out", str(Path(tmp) / "out")]
+        cmd = [sys.executable, "-m", "sim.cli", "reproduce", *args, *([] if figures else ["--no-figures"]),
+               "--workers", str(workers), "--out", str(Path(tmp) / "out")]
         r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         b0 = machine_busy_s()
         t0 = time.perf_counter()
@@ -89,6 +90,8 @@ def main() -> None:
     ap.add_argument("--only-sim", action="store_true", help="only the simulated case")
     ap.add_argument("--sim-environments", default="0-79/10", metavar="LIST",
                     help="paper-sim environments of the simulated case (default 0-79/10)")
+    ap.add_argument("--figures", action="store_true",
+                    help="draw the PNG figures too, as the command does by default (two processes on 2 workers)")
     args = ap.parse_args()
     cases = [("no-sim, --runs 1 (82 items)", ["--no-sim"]),
              (f"no-sim, --runs {args.runs} ({82 * args.runs} items)", ["--no-sim", "--runs", str(args.runs)])]
@@ -104,7 +107,7 @@ def main() -> None:
         for _ in range(max(1, args.repeat)):
             for workers in (1, 2):
                 load = load_average()
-                dt, cpu, other = wall(extra, workers)
+                dt, cpu, other = wall(extra, workers, args.figures)
                 times[workers].append(dt)
                 print(_line(workers, dt, cpu, other, load), flush=True)
         t1, t2 = statistics.median(times[1]), statistics.median(times[2])

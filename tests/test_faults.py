@@ -214,6 +214,59 @@ def test_a_signal_during_rover_run_keeps_verified_files(tmp_path: Path, sig: int
         r.kill()
 
 
+_EMBEDDED_INTERRUPT = """
+import ctypes, sys
+import sim.cli
+
+def interrupted_in_embedded_python(argv=None):
+    run = ctypes.pythonapi.PyRun_String  # how MuJoCo's bindings run Python
+    run.restype = ctypes.py_object
+    run.argtypes = [ctypes.c_char_p, ctypes.c_int, ctypes.py_object, ctypes.py_object]
+    try:
+        run(b"raise KeyboardInterrupt", 257, {}, {})
+    except KeyboardInterrupt:
+        print("rover run: interrupted", file=sys.stderr)
+        return 130
+
+sim.cli.main = interrupted_in_embedded_python
+sys.exit(sim.cli.console_main())
+"""
+
+
+@POSIX
+def test_a_ctrl_c_handled_after_embedded_python_exits_130(tmp_path: Path) -> None:
+    """A ``KeyboardInterrupt`` raised in code run through ``PyRun_String`` (MuJoCo's bindings) and
+    caught by the command still ends with status 130, not by SIGINT (CPython marks it unhandled:
+    ``sim.cli._forget_handled_interrupt``), run as ``python -m`` runs ``sim.cli``."""
+    (tmp_path / "embedded_interrupt.py").write_text(_EMBEDDED_INTERRUPT)
+    r = subprocess.run([sys.executable, "-m", "embedded_interrupt"], capture_output=True, text=True, timeout=120,
+                       cwd=tmp_path)
+    assert r.returncode == 130 and r.stderr == "rover run: interrupted\n", (r.returncode, r.stderr)
+
+
+@POSIX
+def test_ctrl_c_while_two_processes_draw_the_figures(tmp_path: Path) -> None:
+    """``rover reproduce --workers 2`` draws its figures in two forked processes (about a second:
+    each imports matplotlib): a Ctrl-C then stops all of them within a second, one line, exit 130,
+    and the rows already written stay."""
+    out = tmp_path / "out"
+    r = Rover("reproduce", "--no-sim", "--environments", "0-3", "--workers", "2", "--out", str(out))
+    try:
+        t0 = time.monotonic()
+        while not (out / "claims.md").exists():  # written just before the figures
+            assert r.proc.poll() is None and time.monotonic() - t0 < 180, "".join(r.err_lines)
+            time.sleep(0.01)
+        elapsed = r.signal_group(signal.SIGINT)
+        code, _, err = r.finish()
+        assert code == 130 and elapsed < 2, err
+        assert err.strip().splitlines() == ["rover reproduce: interrupted"], err
+        assert (out / "rows.csv").is_file() and not (out / "reproduce.json").exists()
+        time.sleep(0.5)
+        assert r.live_group() == []
+    finally:
+        r.kill()
+
+
 # ------------------------------------------------------------------------------------- item 3
 
 

@@ -147,6 +147,27 @@ def test_cli_reproduce_no_sim_and_bad_out(tmp_path: Path, capsys: pytest.Capture
     assert len(err) == 3 and all(line.startswith("rover reproduce: error: ") for line in err)
 
 
+def _failing_figure(records: list, path: Path) -> Path:
+    raise ValueError(f"cannot draw {path.name}")
+
+
+def test_figures_drawn_by_two_processes_are_the_same_files(small: tuple, tmp_path: Path,
+                                                            monkeypatch: pytest.MonkeyPatch) -> None:
+    """Two forked processes draw the figures (``workers >= 2``) into the same bytes as one, in the
+    order of ``reproduce.json``; a figure that fails in a process fails the call with its error."""
+    from sim.experiments.reproduce import report
+
+    out, doc, outcome = small
+    made = report.figures(outcome.records, tmp_path, workers=2)
+    assert [p.name for p in made] == [Path(p).name for p in doc["files"]["figures"]]
+    for p in made:
+        assert p.read_bytes() == (out / p.name).read_bytes(), p.name
+    monkeypatch.setattr(report, "FIGURES", (*report.FIGURES[:2], ("fronts.png", _failing_figure)))
+    with pytest.raises(ValueError, match="cannot draw fronts.png"):
+        report.figures(outcome.records, tmp_path, workers=2)
+    assert not report._FORKED  # the records are not kept
+
+
 def test_fronts_figure_draws_simulated_points(small: tuple, tmp_path: Path) -> None:
     from sim.experiments.reproduce import figure_fronts
 

@@ -10,6 +10,7 @@ too (one line naming the folder, exit 2). No traceback reaches the user for any 
 from __future__ import annotations
 
 import argparse
+import ctypes
 import errno
 import gc
 import importlib
@@ -91,11 +92,30 @@ def main(argv: Sequence[str] | None = None) -> int:
         raise
 
 
+def _forget_handled_interrupt() -> None:
+    """Clear CPython's mark of an unhandled ``KeyboardInterrupt`` once :func:`main` has returned.
+
+    CPython (``run_eval_code_obj`` in ``Python/pythonrun.c``) marks a ``KeyboardInterrupt`` that
+    leaves code run through ``PyRun_String`` as unhandled even when a caller further up catches it,
+    and at exit the interpreter then kills itself with SIGINT: exit status -2 instead of 130, after
+    the one-line message. MuJoCo's bindings (``mujoco/_callbacks``) run Python that way, so a
+    Ctrl-C that lands while they do (``rover run`` as its episode workers start, about one run in
+    30 in ``tests/test_faults.py``; ``strace`` showed the process's own ``kill(getpid(), SIGINT)``
+    47 ms after the signal) ended so. :func:`main` returned: nothing is unhandled. (A private
+    global of CPython 3.11; where it does not exist, nothing is done.)"""
+    try:
+        ctypes.c_int.in_dll(ctypes.pythonapi, "_Py_UnhandledKeyboardInterrupt").value = 0
+    except (ValueError, AttributeError):
+        pass
+
+
 def console_main() -> int:
     """The ``rover`` console script and ``python -m sim.cli``: :func:`main`, then the command's
     objects frozen out of the garbage collector (:func:`gc.freeze`) so that the interpreter's exit
     does not walk them (0.1-0.2 s after a sweep). Files are closed and ``atexit`` handlers run as
-    before; in-process callers (tests) use :func:`main`, which leaves the collector alone."""
+    before; in-process callers (tests) use :func:`main`, which leaves the collector alone. A
+    handled Ctrl-C exits with its status, never by SIGINT (:func:`_forget_handled_interrupt`)."""
     status = main()
+    _forget_handled_interrupt()
     gc.freeze()
     return status

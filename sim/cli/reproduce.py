@@ -11,6 +11,7 @@ the claims.
 from __future__ import annotations
 
 import argparse
+import os
 import shlex
 import sys
 from pathlib import Path
@@ -44,13 +45,15 @@ def run(args: argparse.Namespace) -> int:
     spec = reproduce_spec(args.runs, parse_environments(args.environments), simulate=args.simulate,
                           mars=args.mars, world=args.world)
     out = args.out or default_log_dir() / ("reproduce" if args.simulate else "reproduce-no-sim")
+    workers = default_workers(args.workers)
     with sigterm_as_interrupt(), progress_bar("reproduce", enabled=sys.stderr.isatty()) as update:
         from sim.experiments.sweep import run_sweep
 
-        outcome = run_sweep(spec, out, workers=default_workers(args.workers), backend=args.backend,
+        outcome = run_sweep(spec, out, workers=workers, backend=args.backend,
                             address=args.address, progress=update, time_limit_s=args.time_limit)
     command = "rover reproduce " + shlex.join(sys.argv[2:]) if sys.argv[1:2] == ["reproduce"] else None
-    doc = write_report(outcome, spec, out, command=command, make_figures=args.figures)
+    doc = write_report(outcome, spec, out, command=command, make_figures=args.figures,  # figures on local cores
+                       workers=min(workers, os.cpu_count() or 1))
     from sim.experiments.reproduce import Claim
 
     sys.stdout.write((Path(out) / "table.md").read_text() + "\n")

@@ -70,6 +70,8 @@ def ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     die_with_parent()
+    if hasattr(signal, "pthread_sigmask"):  # blocked by the parent around the fork (sigint_blocked)
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
 
 
 @contextlib.contextmanager
@@ -77,16 +79,21 @@ def sigint_blocked(ignore: bool = False) -> Iterator[None]:
     """Start worker processes inside this, so that a Ctrl-C during their start-up cannot print a
     ``KeyboardInterrupt`` traceback from them.
 
-    SIGINT is blocked in this thread: a child made by ``fork`` inherits the mask and ignores SIGINT
-    before it unblocks it. ``ignore`` (for ``spawn``, whose interpreter imports for seconds and
-    whose mask ``subprocess`` resets) also sets SIGINT to be ignored, a disposition that survives
-    ``exec`` (in the main thread only): a Ctrl-C within those few milliseconds is then lost when
-    another thread (a BLAS pool) takes it. Otherwise a Ctrl-C meanwhile arrives at the end.
+    SIGINT and SIGTERM are blocked in this thread: a child made by ``fork`` inherits the mask and
+    ignores SIGINT, and gives SIGTERM its default action, before it unblocks them
+    (:func:`ignore_sigint`). Without SIGTERM in the mask, a parent that stops a worker just forked
+    (a Ctrl-C as its pool starts) could reach it while it still has the parent's SIGTERM handler,
+    which raises ``KeyboardInterrupt``: a traceback from the worker. ``ignore`` (for ``spawn``,
+    whose interpreter imports for seconds and whose mask ``subprocess`` resets) also sets SIGINT to
+    be ignored, a disposition that survives ``exec`` (in the main thread only): a Ctrl-C within
+    those few milliseconds is then lost when another thread (a BLAS pool) takes it. Otherwise a
+    Ctrl-C meanwhile arrives at the end (where the caller's ``try`` must already hold the pool, to
+    stop it: :func:`stop_pool`).
     """
     if not hasattr(signal, "pthread_sigmask"):
         yield
         return
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
     in_main = ignore and threading.current_thread() is threading.main_thread()
     handler = signal.signal(signal.SIGINT, signal.SIG_IGN) if in_main else None
     try:
@@ -95,6 +102,17 @@ def sigint_blocked(ignore: bool = False) -> Iterator[None]:
         if in_main:
             signal.signal(signal.SIGINT, handler)
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def stop_pool(ex: Any) -> None:
+    """Stop a ``ProcessPoolExecutor`` at once (on Ctrl-C or an error): what is queued is cancelled,
+    its processes are terminated (they ignore SIGINT) and reaped, and it is shut down without waiting."""
+    procs = list((getattr(ex, "_processes", None) or {}).values())
+    for proc in procs:
+        proc.terminate()
+    for proc in procs:
+        proc.join(timeout=2)
+    ex.shutdown(wait=False, cancel_futures=True)
 
 
 def _episode_job(job: tuple[Any, ...]) -> Any:
@@ -193,7 +211,7 @@ def _child(problem: Any, algorithm: str, options: dict[str, Any], wfd: int) -> N
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
         die_with_parent()
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
         from planner.plan import plan_all
 
         try:

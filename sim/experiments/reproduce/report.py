@@ -219,13 +219,59 @@ def figure_fronts(records: Sequence[dict[str, Any]], path: Path) -> Path | None:
     return path
 
 
-def figures(records: Sequence[dict[str, Any]], out: Path) -> list[Path]:
-    """Write the PNG figures into ``out``; returns the files written."""
+#: The figures, in the order of ``reproduce.json``, and how two processes share them (the first
+#: takes about as long as the other two; ``python -m cProfile -m sim.cli reproduce --no-sim``).
+FIGURES = (("paths_paper_sim.png", figure_paper_sim), ("paths_mars.png", figure_mars), ("fronts.png", figure_fronts))
+_SHARES = ((0,), (1, 2))
+#: The records a forked figure process draws from (inherited, not pickled: :func:`_draw_share`).
+_FORKED: dict[str, Any] = {}
+
+
+def _draw(records: Sequence[dict[str, Any]], out: Path, which: Sequence[int]) -> list[Path | None]:
+    """Draw the figures ``FIGURES[i]`` for ``i`` in ``which`` into ``out`` (matplotlib's Agg backend)."""
     import matplotlib
 
     matplotlib.use("Agg")
-    made = [figure_paper_sim(records, out / "paths_paper_sim.png"), figure_mars(records, out / "paths_mars.png"),
-            figure_fronts(records, out / "fronts.png")]
+    return [FIGURES[i][1](records, out / FIGURES[i][0]) for i in which]
+
+
+def _draw_share(which: tuple[int, ...]) -> list[Path | None]:
+    return _draw(_FORKED["records"], _FORKED["out"], which)
+
+
+def figures(records: Sequence[dict[str, Any]], out: Path, workers: int = 1) -> list[Path]:
+    """Write the PNG figures into ``out``; returns the files written.
+
+    With ``workers`` of 2 or more (where there is ``fork``) two forked processes draw them at once,
+    each importing matplotlib itself (about a second: it is not imported before); they start with
+    the sweep workers' rules (Ctrl-C is the parent's, they die with it). The files are the same
+    bytes either way (a test compares them)."""
+    import multiprocessing
+
+    if workers <= 1 or "fork" not in multiprocessing.get_all_start_methods():
+        made = _draw(records, out, range(len(FIGURES)))
+    else:
+        from concurrent.futures import ProcessPoolExecutor
+
+        from sim.experiments.workers import ignore_sigint, sigint_blocked, stop_pool
+
+        _FORKED.update(records=records, out=out)
+        ex = None
+        try:  # a Ctrl-C held back while forking surfaces as the mask is restored: inside this try
+            with sigint_blocked():
+                ex = ProcessPoolExecutor(max_workers=len(_SHARES), mp_context=multiprocessing.get_context("fork"),
+                                         initializer=ignore_sigint)
+                futures = [ex.submit(_draw_share, share) for share in _SHARES]
+            drawn = {i: p for share, fut in zip(_SHARES, futures, strict=True)
+                     for i, p in zip(share, fut.result(), strict=True)}
+        except BaseException:
+            if ex is not None:
+                stop_pool(ex)
+            raise
+        finally:
+            _FORKED.clear()
+        ex.shutdown(wait=True)
+        made = [drawn[i] for i in range(len(FIGURES))]
     return [p for p in made if p is not None]
 
 
@@ -233,8 +279,9 @@ def figures(records: Sequence[dict[str, Any]], out: Path) -> list[Path]:
 
 
 def write_report(outcome: SweepOutcome, spec: SweepSpec, out: Path, command: str | None = None,
-                 make_figures: bool = True) -> dict[str, Any]:
-    """Write every output of ``rover reproduce`` into ``out``. Returns the ``reproduce.json`` document.
+                 make_figures: bool = True, workers: int = 1) -> dict[str, Any]:
+    """Write every output of ``rover reproduce`` into ``out`` (the figures drawn by two processes
+    when ``workers >= 2``: :func:`figures`). Returns the ``reproduce.json`` document.
 
     The table is built from the outcome's rows, which are exactly those of ``rows.csv`` (its floats
     round-trip: :func:`read_rows_csv` of the file gives them back), so it is the table of the CSV."""
@@ -249,7 +296,7 @@ def write_report(outcome: SweepOutcome, spec: SweepSpec, out: Path, command: str
     (out / "table.md").write_text(md)
     write_table_csv(table, out / "table.csv")
     (out / "claims.md").write_text(claims_markdown(found))
-    pngs = figures(outcome.records, out) if make_figures else []
+    pngs = figures(outcome.records, out, workers) if make_figures else []
     doc = {
         "schema": SCHEMA,
         "command": command,

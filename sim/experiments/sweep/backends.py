@@ -45,7 +45,7 @@ from sim.experiments.sweep.store import (
     results_line,
     results_path,
 )
-from sim.experiments.workers import ignore_sigint, sigint_blocked, warm_up
+from sim.experiments.workers import ignore_sigint, sigint_blocked, stop_pool, warm_up
 
 # ------------------------------------------------------------------------------------- backends
 
@@ -103,25 +103,20 @@ def _run_local(items: list[Item], config: SweepConfig, workers: int,
     fork = "fork" in multiprocessing.get_all_start_methods()
     if fork:
         _warm_parent(items, config)
-    with sigint_blocked():  # workers start with SIGINT blocked: no traceback from a Ctrl-C at start-up
-        ex = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context(
-            "fork" if fork else "spawn"), initializer=_worker_init, initargs=(close_fds if fork else (),))
-        with _gc_frozen(fork):  # the workers are forked at the first submit
-            pending = {ex.submit(_work, it, config) for it in items}
-    try:
+    ex = None
+    try:  # a Ctrl-C held back while the workers start surfaces as the mask is restored: inside this try
+        with sigint_blocked():  # workers start with SIGINT blocked: no traceback from a Ctrl-C at start-up
+            ex = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context(
+                "fork" if fork else "spawn"), initializer=_worker_init, initargs=(close_fds if fork else (),))
+            with _gc_frozen(fork):  # the workers are forked at the first submit
+                pending = {ex.submit(_work, it, config) for it in items}
         while pending:
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
             for fut in sorted(done, key=lambda f: natural_key(f.result().record["id"])):
                 yield fut.result()
     except BaseException:
-        for fut in pending:
-            fut.cancel()
-        procs = list(getattr(ex, "_processes", {}).values())
-        for proc in procs:  # stop items still running
-            proc.terminate()
-        for proc in procs:
-            proc.join(timeout=2)
-        ex.shutdown(wait=False, cancel_futures=True)
+        if ex is not None:
+            stop_pool(ex)  # cancels what is queued and stops items still running
         raise
     ex.shutdown(wait=True)
 
