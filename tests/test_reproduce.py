@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 from pathlib import Path
 
 import pytest
@@ -151,6 +152,10 @@ def _failing_figure(records: list, path: Path) -> Path:
     raise ValueError(f"cannot draw {path.name}")
 
 
+def _dying_figure(records: list, path: Path) -> Path:
+    os._exit(3)
+
+
 def test_figures_drawn_by_two_processes_are_the_same_files(small: tuple, tmp_path: Path,
                                                             monkeypatch: pytest.MonkeyPatch) -> None:
     """Two forked processes draw the figures (``workers >= 2``) into the same bytes as one, in the
@@ -165,7 +170,9 @@ def test_figures_drawn_by_two_processes_are_the_same_files(small: tuple, tmp_pat
     monkeypatch.setattr(report, "FIGURES", (*report.FIGURES[:2], ("fronts.png", _failing_figure)))
     with pytest.raises(ValueError, match="cannot draw fronts.png"):
         report.figures(outcome.records, tmp_path, workers=2)
-    assert not report._FORKED  # the records are not kept
+    monkeypatch.setattr(report, "FIGURES", (*report.FIGURES[:2], ("fronts.png", _dying_figure)))
+    with pytest.raises(RuntimeError, match=r"figure process ended without its figures \(status 3\)"):
+        report.figures(outcome.records, tmp_path, workers=2)
 
 
 def test_fronts_figure_draws_simulated_points(small: tuple, tmp_path: Path) -> None:
