@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 import pytest
@@ -171,7 +172,7 @@ def test_figures_drawn_by_two_processes_are_the_same_files(small: tuple, tmp_pat
     with pytest.raises(ValueError, match="cannot draw fronts.png"):
         report.figures(outcome.records, tmp_path, workers=2)
     monkeypatch.setattr(report, "FIGURES", (*report.FIGURES[:2], ("fronts.png", _dying_figure)))
-    with pytest.raises(RuntimeError, match=r"figure process ended without its figures \(status 3\)"):
+    with pytest.raises(BrokenProcessPool):  # a figure process that dies names no figure
         report.figures(outcome.records, tmp_path, workers=2)
 
 

@@ -70,12 +70,12 @@ def ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     die_with_parent()
-    if hasattr(signal, "pthread_sigmask"):  # blocked by the parent around the fork (sigint_blocked)
+    if hasattr(signal, "pthread_sigmask"):  # blocked by the parent around the fork (signals_blocked)
         signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
 
 
 @contextlib.contextmanager
-def sigint_blocked(ignore: bool = False) -> Iterator[None]:
+def signals_blocked(ignore: bool = False) -> Iterator[None]:
     """Start worker processes inside this, so that a Ctrl-C during their start-up cannot print a
     ``KeyboardInterrupt`` traceback from them.
 
@@ -105,14 +105,20 @@ def sigint_blocked(ignore: bool = False) -> Iterator[None]:
 
 
 def stop_pool(ex: Any) -> None:
-    """Stop a ``ProcessPoolExecutor`` at once (on Ctrl-C or an error): what is queued is cancelled,
-    its processes are terminated (they ignore SIGINT) and reaped, and it is shut down without waiting."""
+    """Stop a ``ProcessPoolExecutor`` at once (on Ctrl-C or an error): its processes are terminated
+    (they ignore SIGINT) and reaped, what is queued is cancelled, and its manager thread, which
+    finds the pool broken, is waited for (milliseconds).
+
+    Not waiting for that thread (``shutdown(wait=False)``) leaves it closing its wake-up pipe while
+    Python 3.11's exit hook writes to it (``concurrent.futures.process._python_exit`` checks that the
+    pipe is open without the lock): an ignored ``OSError: Bad file descriptor`` and its traceback on
+    stderr after the command's line (once in the fresh-clone suite at ``cada287``)."""
     procs = list((getattr(ex, "_processes", None) or {}).values())
     for proc in procs:
         proc.terminate()
     for proc in procs:
         proc.join(timeout=2)
-    ex.shutdown(wait=False, cancel_futures=True)
+    ex.shutdown(wait=True, cancel_futures=True)
 
 
 def _episode_job(job: tuple[Any, ...]) -> Any:
@@ -141,7 +147,7 @@ class EpisodePool:
         self._pool = None
         if jobs > 1:
             fork = "fork" in multiprocessing.get_all_start_methods()
-            with sigint_blocked(ignore=not fork):
+            with signals_blocked(ignore=not fork):
                 self._pool = multiprocessing.get_context("fork" if fork else "spawn").Pool(
                     jobs, initializer=ignore_sigint)
 
@@ -255,7 +261,7 @@ def _drain(rfd: int, chunks: list[bytes]) -> Any:
 def _search_in_child(problem: Any, algorithm: str, options: dict[str, Any], limit_s: float | None) -> Any:
     """One search in a forked child; its :class:`PlanResult`, or ``None`` at the time limit."""
     rfd, wfd = os.pipe()
-    with sigint_blocked():
+    with signals_blocked():
         pid = os.fork()
         if pid == 0:  # pragma: no cover - the child
             os.close(rfd)

@@ -233,72 +233,37 @@ def _draw(records: Sequence[dict[str, Any]], out: Path, which: Sequence[int]) ->
     return [FIGURES[i][1](records, out / FIGURES[i][0]) for i in which]
 
 
-def _draw_child(records: Sequence[dict[str, Any]], out: Path, which: Sequence[int], conn: Any) -> None:
-    """A forked figure process: the worker start-up rules, then its figures' paths (or the error
-    that stopped them) sent back through ``conn``."""
-    import pickle
-
-    from sim.experiments.workers import ignore_sigint
-
-    ignore_sigint()
-    try:
-        result: tuple[str, Any] = ("ok", _draw(records, out, which))
-    except Exception as exc:  # noqa: BLE001 - handed to the parent, which raises it
-        result = ("raise", exc)
-    try:
-        conn.send(result)
-    except (pickle.PicklingError, TypeError, AttributeError):  # an unpicklable error: its text
-        conn.send(("raise", RuntimeError(f"{type(result[1]).__name__}: {result[1]}")))
-
-
 def figures(records: Sequence[dict[str, Any]], out: Path, workers: int = 1) -> list[Path]:
     """Write the PNG figures into ``out``; returns the files written.
 
     With ``workers`` of 2 or more (where there is ``fork``) two forked processes draw them at once
-    (the records are inherited, not pickled), each importing matplotlib itself (about a second: it
-    is not imported before); they start with the sweep workers' rules (Ctrl-C is the parent's,
-    which stops them; they die with it). Plain processes and pipes, not an executor: a
-    ``ProcessPoolExecutor`` stopped on Ctrl-C can make Python 3.11's exit print an ignored
-    ``OSError`` from its wake-up pipe. The files are the same bytes either way (a test compares
-    them)."""
+    (:data:`_SHARES`; the records, 0.5 MB for the 82 items, are pickled to them in milliseconds),
+    each importing matplotlib itself (about a second: it is not imported before). They start with
+    the sweep workers' rules (Ctrl-C is the parent's, which stops them:
+    :func:`sim.experiments.workers.stop_pool`; they die with it). The files are the same bytes
+    either way (a test compares them)."""
     import multiprocessing
 
     if workers <= 1 or "fork" not in multiprocessing.get_all_start_methods():
         made = _draw(records, out, range(len(FIGURES)))
         return [p for p in made if p is not None]
-    from sim.experiments.workers import sigint_blocked
+    from concurrent.futures import ProcessPoolExecutor
 
-    ctx = multiprocessing.get_context("fork")
-    procs: list[tuple[Any, Any, tuple[int, ...]]] = []
-    drawn: dict[int, Path | None] = {}
+    from sim.experiments.workers import ignore_sigint, signals_blocked, stop_pool
+
+    ex = None
     try:  # a Ctrl-C held back while forking surfaces as the mask is restored: inside this try
-        with sigint_blocked():
-            for share in _SHARES:
-                recv, send = ctx.Pipe(duplex=False)
-                proc = ctx.Process(target=_draw_child, args=(records, out, share, send), daemon=True)
-                proc.start()
-                send.close()
-                procs.append((proc, recv, share))
-        for proc, recv, share in procs:
-            try:
-                kind, value = recv.recv()
-            except EOFError:
-                proc.join()
-                raise RuntimeError(f"a figure process ended without its figures (status {proc.exitcode})") from None
-            if kind == "raise":
-                raise value
-            drawn.update(zip(share, value, strict=True))
-        for proc, _, _ in procs:
-            proc.join()
+        with signals_blocked():
+            ex = ProcessPoolExecutor(max_workers=len(_SHARES), mp_context=multiprocessing.get_context("fork"),
+                                     initializer=ignore_sigint)
+            futures = [ex.submit(_draw, records, out, share) for share in _SHARES]
+        drawn = {i: p for share, fut in zip(_SHARES, futures, strict=True)
+                 for i, p in zip(share, fut.result(), strict=True)}
     except BaseException:
-        for proc, _, _ in procs:
-            proc.terminate()
-        for proc, _, _ in procs:
-            proc.join(timeout=2)
+        if ex is not None:
+            stop_pool(ex)
         raise
-    finally:
-        for _, recv, _ in procs:
-            recv.close()
+    ex.shutdown(wait=True)
     return [p for p in (drawn[i] for i in range(len(FIGURES))) if p is not None]
 
 

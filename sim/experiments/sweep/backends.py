@@ -45,7 +45,7 @@ from sim.experiments.sweep.store import (
     results_line,
     results_path,
 )
-from sim.experiments.workers import ignore_sigint, sigint_blocked, stop_pool, warm_up
+from sim.experiments.workers import ignore_sigint, signals_blocked, stop_pool, warm_up
 
 # ------------------------------------------------------------------------------------- backends
 
@@ -105,7 +105,7 @@ def _run_local(items: list[Item], config: SweepConfig, workers: int,
         _warm_parent(items, config)
     ex = None
     try:  # a Ctrl-C held back while the workers start surfaces as the mask is restored: inside this try
-        with sigint_blocked():  # workers start with SIGINT blocked: no traceback from a Ctrl-C at start-up
+        with signals_blocked():  # workers start with SIGINT and SIGTERM blocked: no traceback at start-up
             ex = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context(
                 "fork" if fork else "spawn"), initializer=_worker_init, initargs=(close_fds if fork else (),))
             with _gc_frozen(fork):  # the workers are forked at the first submit
