@@ -21,6 +21,7 @@ import pytest
 
 from planner.errors import InputError
 from sim import cli
+from sim.experiments.reproduce.report import FIGURES_PENDING
 
 POSIX = pytest.mark.skipif(not hasattr(os, "killpg"), reason="POSIX signals")
 
@@ -248,19 +249,21 @@ def test_a_ctrl_c_handled_after_embedded_python_exits_130(tmp_path: Path) -> Non
 def test_ctrl_c_while_two_processes_draw_the_figures(tmp_path: Path) -> None:
     """``rover reproduce --workers 2`` draws its figures in two forked processes (about a second:
     each imports matplotlib): a Ctrl-C then stops all of them within a second, one line, exit 130,
-    and the rows already written stay."""
+    and the rows and ``reproduce.json`` (written before the figures, saying they are missing) stay."""
     out = tmp_path / "out"
     r = Rover("reproduce", "--no-sim", "--environments", "0-3", "--workers", "2", "--out", str(out))
     try:
         t0 = time.monotonic()
-        while not (out / "claims.md").exists():  # written just before the figures
+        while not (out / "reproduce.json").exists():  # written just before the figures
             assert r.proc.poll() is None and time.monotonic() - t0 < 180, "".join(r.err_lines)
             time.sleep(0.01)
         elapsed = r.signal_group(signal.SIGINT)
         code, _, err = r.finish()
         assert code == 130 and elapsed < 2, err
         assert err.strip().splitlines() == ["rover reproduce: interrupted"], err
-        assert (out / "rows.csv").is_file() and not (out / "reproduce.json").exists()
+        assert (out / "rows.csv").is_file()
+        doc = json.loads((out / "reproduce.json").read_text())  # the table is kept, and says what is missing
+        assert doc["notes"][-1] == FIGURES_PENDING and doc["files"]["figures"] == [] and doc["table"]
         time.sleep(0.5)
         assert r.live_group() == []
     finally:

@@ -20,6 +20,7 @@ from sim.experiments.reproduce import (
     claims,
     parse_environments,
     read_rows_csv,
+    report,
     reproduce_spec,
     table_markdown,
     write_report,
@@ -161,8 +162,6 @@ def test_figures_drawn_by_two_processes_are_the_same_files(small: tuple, tmp_pat
                                                             monkeypatch: pytest.MonkeyPatch) -> None:
     """Two forked processes draw the figures (``workers >= 2``) into the same bytes as one, in the
     order of ``reproduce.json``; a figure that fails in a process fails the call with its error."""
-    from sim.experiments.reproduce import report
-
     out, doc, outcome = small
     made = report.figures(outcome.records, tmp_path, workers=2)
     assert [p.name for p in made] == [Path(p).name for p in doc["files"]["figures"]]
@@ -174,6 +173,21 @@ def test_figures_drawn_by_two_processes_are_the_same_files(small: tuple, tmp_pat
     monkeypatch.setattr(report, "FIGURES", (*report.FIGURES[:2], ("fronts.png", _dying_figure)))
     with pytest.raises(BrokenProcessPool):  # a figure process that dies names no figure
         report.figures(outcome.records, tmp_path, workers=2)
+
+
+def test_a_report_whose_figures_fail_keeps_its_document(small: tuple, tmp_path: Path,
+                                                      monkeypatch: pytest.MonkeyPatch) -> None:
+    """``reproduce.json`` is written before the figures: when drawing fails (or is interrupted) it
+    holds the whole table and says the figures are missing; once they are drawn, the note is gone."""
+    _, doc, outcome = small
+    spec = reproduce_spec(1, [0, 8, 37], simulate=False)
+    monkeypatch.setattr(report, "FIGURES", (*report.FIGURES[:2], ("fronts.png", _failing_figure)))
+    with pytest.raises(ValueError, match="cannot draw fronts.png"):
+        write_report(outcome, spec, tmp_path, command="test")
+    kept = json.loads((tmp_path / "reproduce.json").read_text())
+    assert kept["notes"] == [*doc["notes"], report.FIGURES_PENDING] and kept["files"]["figures"] == []
+    assert kept["table"] == doc["table"] and kept["claims"] == doc["claims"]
+    assert report.FIGURES_PENDING not in doc["notes"] and len(doc["files"]["figures"]) == 3
 
 
 def test_fronts_figure_draws_simulated_points(small: tuple, tmp_path: Path) -> None:
@@ -197,3 +211,27 @@ def test_fronts_figure_draws_simulated_points(small: tuple, tmp_path: Path) -> N
     figure_fronts(records, tmp_path / "g.png")
     assert png_has_colour(tmp_path / "g.png", to_rgb("tab:blue"))
     assert not png_has_colour(tmp_path / "g.png", to_rgb("tab:orange"))
+
+
+@pytest.mark.parametrize("index", range(len(report.FIGURES)))
+def test_every_title_and_label_of_a_figure_is_inside_it(small: tuple, tmp_path: Path, index: int,
+                                                         monkeypatch: pytest.MonkeyPatch) -> None:
+    import matplotlib.pyplot as plt
+
+    _, _, outcome = small
+    kept = []
+    monkeypatch.setattr(plt, "close", kept.append)  # keep the figure the function would close
+    name, draw = report.FIGURES[index]
+    assert draw(outcome.records, tmp_path / name) == tmp_path / name
+    (fig,) = kept
+    fig.canvas.draw()  # the axis labels are placed in pixels when drawn: at this dpi
+    renderer = fig.canvas.get_renderer()
+    box = fig.bbox
+    texts = [fig._suptitle] + [t for ax in fig.axes for t in (ax.title, ax.xaxis.label, ax.yaxis.label)]
+    for t in texts:
+        if t is None or not t.get_text():
+            continue
+        e = t.get_window_extent(renderer)
+        assert box.x0 - 0.5 <= e.x0 and e.x1 <= box.x1 + 0.5 and box.y0 - 0.5 <= e.y0 and e.y1 <= box.y1 + 0.5, \
+            f"{name}: {t.get_text()!r} is cut at the figure's edge ({e} outside {box})"
+    plt.close(fig)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import textwrap
 from collections.abc import Sequence
 from dataclasses import asdict
 from pathlib import Path
@@ -155,6 +156,10 @@ def _staircase(points: np.ndarray, maximise_y: bool) -> np.ndarray:
     return pts[nondominated(keyed)] if len(pts) else pts
 
 
+#: Characters per line of a panel's title (a panel is 5.5 in wide, the title 8 pt: about 90 fit).
+_TITLE_CHARS = 70
+
+
 def figure_fronts(records: Sequence[dict[str, Any]], path: Path) -> Path | None:
     """Planned vs simulated fronts of the Pareto paths and the single paths.
 
@@ -208,9 +213,9 @@ def figure_fronts(records: Sequence[dict[str, Any]], path: Path) -> Path | None:
                 ax.plot([a[0], b[0]], [a[1], b[1]], ":", color="0.6", lw=0.8)
         ax.set_xlabel("energy (J)" if solar else "length / distance driven (m)")
         ax.set_ylabel("mean panel incidence (higher is better)" if solar else "energy (J)")
-        ax.set_title(item_id.replace("|", " ") + ("" if solar else
-                     "\n(front searched on length, climb: shown in the measured length and energy, "
-                     "a front path may look dominated)"), fontsize=8)
+        ax.set_title(item_id.replace("|", " ") + ("" if solar else "\n" + textwrap.fill(
+                     "(front searched on length, climb: shown in the measured length and energy, "
+                     "a front path may look dominated)", width=_TITLE_CHARS)), fontsize=8)
         ax.legend(fontsize=6)
     fig.suptitle("planned vs simulated: Pareto paths (o) and single paths")
     fig.tight_layout()
@@ -270,13 +275,19 @@ def figures(records: Sequence[dict[str, Any]], out: Path, workers: int = 1) -> l
 # ------------------------------------------------------------------------------------- all files
 
 
+#: The note of a ``reproduce.json`` written before its figures, left as it is when the run stops there.
+FIGURES_PENDING = "figures not drawn: the run stopped while drawing them (run it again: every item is reused)"
+
+
 def write_report(outcome: SweepOutcome, spec: SweepSpec, out: Path, command: str | None = None,
                  make_figures: bool = True, workers: int = 1) -> dict[str, Any]:
     """Write every output of ``rover reproduce`` into ``out`` (the figures drawn by two processes
     when ``workers >= 2``: :func:`figures`). Returns the ``reproduce.json`` document.
 
     The table is built from the outcome's rows, which are exactly those of ``rows.csv`` (its floats
-    round-trip: :func:`read_rows_csv` of the file gives them back), so it is the table of the CSV."""
+    round-trip: :func:`read_rows_csv` of the file gives them back), so it is the table of the CSV.
+    ``reproduce.json`` is written before the figures too, with the note :data:`FIGURES_PENDING`,
+    then again without it: a run stopped (or failed) while drawing keeps a document of its table."""
     from sim.recording.runfiles import write_json_atomic
 
     out = Path(out)
@@ -288,7 +299,6 @@ def write_report(outcome: SweepOutcome, spec: SweepSpec, out: Path, command: str
     (out / "table.md").write_text(md)
     write_table_csv(table, out / "table.csv")
     (out / "claims.md").write_text(claims_markdown(found))
-    pngs = figures(outcome.records, out, workers) if make_figures else []
     doc = {
         "schema": SCHEMA,
         "command": command,
@@ -302,8 +312,11 @@ def write_report(outcome: SweepOutcome, spec: SweepSpec, out: Path, command: str
         "table": [_table_dict(t) for t in table],
         "claims": [asdict(c) | {"verdict": c.verdict()} for c in found],
         "files": {"rows_csv": str(files["csv"]), "rows_json": str(files["json"]),
-                  "results": str(outcome.results_path), "figures": [str(p) for p in pngs]},
+                  "results": str(outcome.results_path), "figures": []},
     }
+    if make_figures:  # a run stopped while drawing still leaves its document, which says so
+        write_json_atomic(out / "reproduce.json", doc | {"notes": [*doc["notes"], FIGURES_PENDING]})
+        doc["files"]["figures"] = [str(p) for p in figures(outcome.records, out, workers)]
     write_json_atomic(out / "reproduce.json", doc)
     return doc
 
