@@ -6,6 +6,7 @@ files kept (a verified ``.rrd``, ``"complete": false`` JSON) and no process left
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import json
 import os
@@ -14,6 +15,7 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -168,6 +170,56 @@ def test_a_search_error_in_the_child_is_raised_here() -> None:
     problem = prepare(load_scenario("paper-sim:3"), False)
     with pytest.raises(InputError, match="unknown objective"):
         guarded_plan_all(problem, ["pareto"], {"pareto": {"objectives": ("length", "bogus")}})
+
+
+@contextlib.contextmanager
+def interrupted_at_the_end(ignore: bool = False) -> Iterator[None]:
+    """Stands in for :func:`sim.experiments.workers.signals_blocked`: a Ctrl-C held back while
+    processes fork, surfacing as the mask is restored."""
+    yield
+    raise KeyboardInterrupt
+
+
+@POSIX
+def test_a_ctrl_c_as_the_episode_workers_start_stops_them(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A Ctrl-C held back while the episode workers fork surfaces as the signal mask is restored:
+    the pool is stopped there, not only once the exception (whose traceback holds the pool) is let go."""
+    import multiprocessing
+
+    from sim.experiments import workers
+
+    monkeypatch.setattr(workers, "signals_blocked", interrupted_at_the_end)
+    before = set(multiprocessing.active_children())
+    with pytest.raises(KeyboardInterrupt) as caught:  # held, as a caller up the stack holds it
+        workers.EpisodePool(2)
+    assert set(multiprocessing.active_children()) - before == set(), caught.traceback[-1]
+
+
+@POSIX
+def test_a_ctrl_c_as_the_search_child_forks_stops_it(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The same for the search's child process: killed and reaped before the interrupt goes on."""
+    from planner.plan import prepare
+    from planner.scenarios import load_scenario
+    from sim.experiments import workers
+
+    forked = []
+    fork = os.fork
+
+    def recording_fork() -> int:
+        pid = fork()
+        if pid:
+            forked.append(pid)
+        return pid
+
+    problem = prepare(load_scenario("paper-sim:3"), False)
+    workers.warm_up(problem, "astar", {})
+    monkeypatch.setattr(workers, "signals_blocked", interrupted_at_the_end)
+    monkeypatch.setattr(os, "fork", recording_fork)
+    with pytest.raises(workers.SearchInterrupted):
+        workers.guarded_plan_all(problem, ["astar"])
+    (pid,) = forked
+    with pytest.raises(ChildProcessError):  # reaped: neither running nor a zombie
+        os.waitpid(pid, os.WNOHANG)
 
 
 # ------------------------------------------------------------------------------------- items 2 and 4

@@ -147,9 +147,13 @@ class EpisodePool:
         self._pool = None
         if jobs > 1:
             fork = "fork" in multiprocessing.get_all_start_methods()
-            with signals_blocked(ignore=not fork):
-                self._pool = multiprocessing.get_context("fork" if fork else "spawn").Pool(
-                    jobs, initializer=ignore_sigint)
+            try:  # a Ctrl-C held back while forking surfaces as the mask is restored: the pool stops
+                with signals_blocked(ignore=not fork):
+                    self._pool = multiprocessing.get_context("fork" if fork else "spawn").Pool(
+                        jobs, initializer=ignore_sigint)
+            except BaseException:
+                self.close(terminate=True)
+                raise
 
     def submit(self, key: Any, job: tuple[Any, ...]) -> None:
         """Queue the episode ``job`` (scenario, cells, algorithm, path index, config, model, ground truth,
@@ -261,12 +265,20 @@ def _drain(rfd: int, chunks: list[bytes]) -> Any:
 def _search_in_child(problem: Any, algorithm: str, options: dict[str, Any], limit_s: float | None) -> Any:
     """One search in a forked child; its :class:`PlanResult`, or ``None`` at the time limit."""
     rfd, wfd = os.pipe()
-    with signals_blocked():
-        pid = os.fork()
-        if pid == 0:  # pragma: no cover - the child
-            os.close(rfd)
-            _child(problem, algorithm, options, wfd)
-    os.close(wfd)
+    pid = 0
+    try:  # a Ctrl-C held back while forking surfaces as the mask is restored: the child is stopped
+        with signals_blocked():
+            pid = os.fork()
+            if pid == 0:  # pragma: no cover - the child
+                os.close(rfd)
+                _child(problem, algorithm, options, wfd)
+    except BaseException:
+        if pid > 0:
+            _kill(pid)
+        os.close(rfd)
+        raise
+    finally:
+        os.close(wfd)
     chunks: list[bytes] = []
     t0 = time.monotonic()
     try:
