@@ -108,7 +108,8 @@ def plan_all(
 
     A search that stops at its memory bound (:class:`planner.errors.FrontTooLarge`) or at its time
     limit (:class:`planner.errors.SearchStopped`) does not discard the others: it becomes a result
-    without paths whose ``extra["error"]`` is the message.
+    without paths whose ``extra["error"]`` is the message (and, when stopped, ``extra["stopped"]``
+    the reason: ``"time limit"`` or ``"stopped"``, with the expansions made).
     """
     from planner.errors import FrontTooLarge, SearchStopped
 
@@ -120,5 +121,6 @@ def plan_all(
         except FrontTooLarge as exc:
             results.append(PlanResult(a, False, 0, 0.0, (), {"error": str(exc)}))
         except SearchStopped as exc:
-            results.append(PlanResult(a, False, exc.expansions, exc.elapsed_s, (), {"error": str(exc)}))
+            results.append(PlanResult(a, False, exc.expansions, exc.elapsed_s, (),
+                                      {"error": str(exc), "stopped": exc.reason}))
     return results

@@ -138,10 +138,20 @@ def test_time_limit_stops_a_search_and_keeps_the_others(big_map: Path) -> None:
     p = subprocess.run([sys.executable, "-m", "sim.cli", "plan", str(big_map), "-a", "astar-po", "-a", "astar",
                         "--json", "--time-limit", "1.5"], capture_output=True, text=True, timeout=120)
     assert p.returncode == 2 and time.monotonic() - t0 < 60
-    assert p.stderr.splitlines() == ["rover plan: error: astar-po: stopped at the time limit of 1.5 s "
-                                     "(--time-limit); no path"]
     po, astar = json.loads(p.stdout)["results"]
+    assert po["expansions"] > 100_000 and 1.5 <= po["time_s"] < 2.5  # it stopped itself, and says where
+    assert p.stderr.splitlines() == ["rover plan: error: astar-po: stopped at the time limit of 1.5 s "
+                                     f"(--time-limit) after {po['expansions']:,} expansions; no path"]
     assert not po["found"] and "time limit" in po["error"] and astar["found"]
+
+
+def test_which_searches_stop_themselves_at_a_time_limit() -> None:
+    from sim.experiments.workers import stops_itself, time_limit_message
+
+    assert [stops_itself(a) for a in ("astar", "astar-norm", "astar-po", "pareto")] == [True, True, True, False]
+    assert time_limit_message(2) == "stopped at the time limit of 2 s (--time-limit); no path"  # killed: unknown
+    assert time_limit_message(2, 1234567) == ("stopped at the time limit of 2 s (--time-limit) after 1,234,567 "
+                                              "expansions; no path")
 
 
 @pytest.mark.parametrize("value", ["0", "-1", "nan", "inf"])

@@ -12,9 +12,12 @@ slices of :data:`POLL_S` seconds. The parent stays responsive:
 
 * Ctrl-C / SIGTERM in the parent: the child is killed (SIGKILL), and :class:`SearchInterrupted`
   (a ``KeyboardInterrupt``) carries the results of the algorithms that had finished;
-* ``time_limit_s``: the child is killed at the limit and the search becomes a result without paths
-  whose ``extra["error"]`` says so (as a search stopped at its memory bound does in
-  :func:`planner.plan.plan_all`): the command line prints it in one line and exits 2.
+* ``time_limit_s``: the search becomes a result without paths whose ``extra["error"]`` says so (as a
+  search stopped at its memory bound does in :func:`planner.plan.plan_all`): the command line
+  prints it in one line and exits 2. A search that takes ``time_limit_s`` (:func:`stops_itself`:
+  ``astar``, ``astar-norm``, ``astar-po``) is given it, stops itself and says after how many
+  expansions; the others, and one that has not answered :data:`SELF_STOP_GRACE_S` later, are
+  killed at the limit.
 
 The child ignores SIGINT and SIGTERM (a terminal's Ctrl-C, or a SIGTERM to the process group, reaches
 it too; the parent decides, keeping a search that has just finished), and is killed by the kernel
@@ -29,6 +32,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import ctypes.util
+import dataclasses
 import multiprocessing
 import os
 import pickle
@@ -198,9 +202,25 @@ class SearchInterrupted(KeyboardInterrupt):
         self.results = results
 
 
-def time_limit_message(limit_s: float) -> str:
-    """``extra["error"]`` of a search stopped at its time limit."""
-    return f"stopped at the time limit of {limit_s:g} s (--time-limit); no path"
+def time_limit_message(limit_s: float, expansions: int | None = None) -> str:
+    """``extra["error"]`` of a search stopped at its time limit (after ``expansions``, when known)."""
+    after = "" if expansions is None else f" after {expansions:,} expansions"
+    return f"stopped at the time limit of {limit_s:g} s (--time-limit){after}; no path"
+
+
+#: Seconds the parent waits past the time limit for a search that stops itself there (it checks
+#: the limit between slices of about 0.05 s: :func:`planner.astar.run_in_slices`) before it kills it.
+SELF_STOP_GRACE_S = 1.0
+
+
+def stops_itself(algorithm: str) -> bool:
+    """Whether the search of ``algorithm`` takes ``time_limit_s`` (and so reports, when stopped,
+    how far it got); the others are killed at the limit."""
+    import inspect
+
+    from planner.plan import resolve
+
+    return "time_limit_s" in inspect.signature(resolve(algorithm)).parameters
 
 
 def check_time_limit(limit_s: float | None) -> float | None:
@@ -369,15 +389,23 @@ def guarded_plan_all(problem: Any, algorithms: list[str], options: dict[str, dic
     results: list[Any] = []
     for a in algorithms:
         t0 = time.monotonic()
+        opts = dict(options.get(a, {}))
+        deadline = time_limit_s
+        if time_limit_s is not None and stops_itself(a):  # it stops at the limit, saying how far it got;
+            opts["time_limit_s"] = time_limit_s  # the parent's kill is the backstop
+            deadline = time_limit_s + SELF_STOP_GRACE_S
         try:
             warm_up(problem, a, dict(options.get(a, {})))
             t0 = time.monotonic()
-            result = _search_in_child(problem, a, dict(options.get(a, {})), time_limit_s)
+            result = _search_in_child(problem, a, opts, deadline)
         except KeyboardInterrupt as exc:
             if getattr(exc, "result", None) is not None:
                 results.append(exc.result)
             raise SearchInterrupted(results) from None
         if result is None:
             result = PlanResult(a, False, 0, time.monotonic() - t0, (), {"error": time_limit_message(time_limit_s)})
+        elif result.extra.get("stopped") == "time limit":
+            result = dataclasses.replace(result, extra={
+                **result.extra, "error": time_limit_message(time_limit_s, result.expansions)})
         results.append(result)
     return results
