@@ -1,9 +1,12 @@
 """``astar-po`` against ``astar-norm`` on ``mars`` (the paper reports A*-PO 1.17x slower).
 
 Search time only (tables built once, JIT warmed), best of N alternating runs, at sun azimuth 70 and
-250 deg, on the planner's flat kernel (:mod:`planner.po_flat`), and for comparison the tree kernel
-(``kernel="tree"``), the original kernel (plain scans, ``planner.astar_po.reference_kernel``) and
-the flat kernel compiled *with* numba's reference counting (what ``_nrt=False`` saves).
+250 deg, on the planner's flat kernel (:mod:`planner.po_flat`: ``astar-po`` on the box kernel of
+:mod:`planner.po_box` while its open list is short, which on ``mars`` is always), and for comparison
+``astar-po`` on the front kernel from the start (``front``: ``box_until=0``, the planner's kernel
+before the box kernel), the tree kernel (``kernel="tree"``), the original kernel (plain scans,
+``planner.astar_po.reference_kernel``) and the flat kernel compiled *with* numba's reference
+counting (what ``_nrt=False`` saves).
 Run: ``python -m benchmarks.bench_astar_po``. Goal: ratio at most 1.2.
 """
 
@@ -23,7 +26,7 @@ _counted_slice = njit(flat_slice.py_func)  # the same kernel with numba's refere
 
 
 class CountedFlatSearch(FlatSearch):
-    """:class:`planner.po_flat.FlatSearch` on :data:`_counted_slice`."""
+    """:class:`planner.po_flat.FlatSearch` on :data:`_counted_slice` (the front kernel: run with ``box_until=0``)."""
 
     def _slice(self, budget: int) -> int:
         return _counted_slice(*self.slice_args(), budget)
@@ -48,14 +51,18 @@ def main() -> None:
             reference_kernel(*args_k, mode, True)
             t[name, "reference"], _ = best_of(lambda mode=mode, a=args_k: reference_kernel(*a, mode, True),
                                               args.repeat)
-        for name, mode in (("astar-norm", MODE_NORM), ("astar-po", MODE_PO)):
-            CountedFlatSearch(*args_k, mode).run_to_end()  # compiled outside the clock
-            t[name, "counted"], _ = best_of(lambda mode=mode, a=args_k: CountedFlatSearch(*a, mode).run_to_end(),
+        FlatSearch(*args_k, MODE_PO, box_until=0).run_to_end()  # astar-po on the front kernel from the start
+        t["astar-po", "front"], _ = best_of(lambda a=args_k: FlatSearch(*a, MODE_PO, box_until=0).run_to_end(),
                                             args.repeat)
+        t["astar-norm", "front"] = t["astar-norm", "flat"]  # (the front kernel is astar-po's only)
+        for name, mode in (("astar-norm", MODE_NORM), ("astar-po", MODE_PO)):
+            CountedFlatSearch(*args_k, mode, box_until=0).run_to_end()  # compiled outside the clock
+            t[name, "counted"], _ = best_of(
+                lambda mode=mode, a=args_k: CountedFlatSearch(*a, mode, box_until=0).run_to_end(), args.repeat)
         flat_po, flat_norm = t["astar-po", "flat"], t["astar-norm", "flat"]
         print(f"mars az {az:5.1f}: astar-norm {flat_norm * 1e3:7.2f} ms, astar-po {flat_po * 1e3:7.2f} ms "
               f"(flat kernel, the planner's), ratio po/norm = {flat_po / flat_norm:.2f}  (goal <= 1.2)")
-        for kernel in ("tree", "reference", "counted"):
+        for kernel in ("front", "tree", "reference", "counted"):
             tn, tp = t["astar-norm", kernel], t["astar-po", kernel]
             print(f"  {kernel:9s} kernel: astar-norm {tn * 1e3:7.2f} ms, astar-po {tp * 1e3:7.2f} ms, po/norm "
                   f"{tp / tn:.2f}; flat / {kernel}: norm {flat_norm / tn:.2f}, po {flat_po / tp:.2f}")

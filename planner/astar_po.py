@@ -33,7 +33,9 @@ normalisation from scratch (:func:`reference_kernel` with ``incremental=False``,
 kernel; tests compare them on random open lists and whole searches, and fixtures recorded from the
 original kernel pin expansions and paths). The planner runs the **flat kernel**
 (:mod:`planner.po_flat`: the open list or its front as dense criterion columns scanned with vector
-instructions, ``O(m)`` per expansion at about half a nanosecond per member), which was the faster
+instructions, ``O(m)`` per expansion at about half a nanosecond per member; ``astar-po`` starts on
+the box kernel of :mod:`planner.po_box`, which keeps the open list and only the front's maxima,
+and hands over to the front when the open list grows long), which was the faster
 at every size measured (``benchmarks/bench_astar_po.py``, ``benchmarks/bench_scale.py``); the
 **tree kernel** (:class:`PaperSearch`, ``kernel="tree"``) indexes the open list spatially and
 selects by branch and bound:

@@ -30,6 +30,11 @@ scratch (:func:`planner.po_reference.select`):
   the reference does (``sum((x - lo) / span)`` in criterion order, zero-range criteria skipped)
   and the smallest exact score wins, ties to the earliest entry. ``astar-po-matlab`` takes the
   smallest ``g``.
+* **Box** (``astar-po`` while at most :data:`BOX_UNTIL` cells are open): the pool is the open list,
+  as for ``astar-norm``, and only the front's maxima are kept (:mod:`planner.po_box`: the front's
+  minima are the open list's, and with the front's ranges no dominated cell scores below its
+  dominator, so the open list's least sum is the front's); then the front below is built once
+  from the open list (:func:`planner.po_box.open_to_front`) and kept from there on.
 * **Front** (the front rules; :func:`_front_enter`, :func:`_front_leave`): an open cell off the
   front sits in the list of a front cell that dominated it when checked (circular doubly linked
   lists with one sentinel per cell). An entering cell is checked against the front, in one vector
@@ -69,33 +74,12 @@ import numpy as np
 from numba import njit
 
 from planner.astar import FOUND, NO_PATH, RUNNING
-from planner.bits import prefetch
+from planner.po_box import box_slice, open_to_front
 from planner.po_flat_front import _front_enter, _front_leave
 from planner.po_flat_index import new_index
-from planner.po_flat_pool import NCRIT, _pool_add, _pool_remove, _select
+from planner.po_flat_pool import NCRIT, _opened, _pool_add, _pool_remove, _prefetch_around, _relaxed, _select
 from planner.po_flat_tiles import TILES_FROM, grid_width, new_tiles
-from planner.po_reference import AT_GOAL, MODE_NORM, SKIP, SlicedSearch, kernel_arrays, successor
-
-
-@njit(cache=True, inline="always")
-def _opened(j: int, counter: int, m: int, order_of: np.ndarray, state: np.ndarray) -> tuple[int, int]:
-    """Cell ``j`` opens (new, or closed and reopened): its entry order; the counter and open count."""
-    counter += 1
-    order_of[j] = counter
-    state[j] = 1
-    return counter, m + 1
-
-
-@njit(cache=True, inline="always")
-def _relaxed(j: int, q: int, d: int, ng: float, g: np.ndarray, parent: np.ndarray, cn: np.ndarray,
-             h: np.ndarray, e: np.ndarray, s_in: np.ndarray, use_solar: bool) -> None:
-    """Cell ``j`` is reached from ``q`` by move ``d`` at cost ``ng``: its cost, parent and criteria."""
-    g[j] = ng
-    parent[j] = q
-    cn[j, 0] = ng
-    cn[j, 1] = h[j]
-    cn[j, 2] = e[j]
-    cn[j, 3] = s_in[q, d] if use_solar else 0.0
+from planner.po_reference import AT_GOAL, MODE_NORM, MODE_PO, SKIP, SlicedSearch, kernel_arrays, successor
 
 
 @njit(cache=True, _nrt=False)  # no reference counting: see the docstring
@@ -130,15 +114,7 @@ def flat_slice(
             status = RUNNING
             break
         q = _select(x, xbits, pid, pord, pos, count, lohi, dirty, buf, bufbits, mode, ix)
-        if width > 0:  # the cell's successors, its cost, the rows above and below: fetched meanwhile
-            prefetch(succ, succ.shape[1] * q)
-            prefetch(g, q)
-            if q >= width:
-                prefetch(g, q - width)
-                prefetch(state, q - width)
-            if q + width < n:
-                prefetch(g, q + width)
-                prefetch(state, q + width)
+        _prefetch_around(q, width, succ, g, state)
         state[q] = 2
         m -= 1
         expansions += 1
@@ -200,6 +176,14 @@ def flat_slice(
 #: (``python -m benchmarks.bench_front_tiles``, "score index on the front").
 FRONT_INDEX_FROM = 10**12
 
+#: ``astar-po`` runs on the box kernel (:mod:`planner.po_box`) while at most this many cells are
+#: open, then on the front kernel, built once from the open list (:func:`planner.po_box.open_to_front`).
+#: Measured (single runs, same searches): the first 5 M expansions of the 1000x1000 goal map of
+#: ``benchmarks/bench_scale.py`` took 11.3 s with 2048, as with the front kernel from the start
+#: (1536: 11.8 s, 3072: 15.9 s: the open list outgrows the box kernel's passes); a 500x500
+#: mars-like map 3.1 s against the front kernel's 4.2 s, 250x250 0.20 s against 0.32 s.
+BOX_UNTIL = 2048
+
 
 class FlatSearch(SlicedSearch):
     """State of one run of Alg. 1 on the flat kernel, advanced in bounded slices.
@@ -214,6 +198,10 @@ class FlatSearch(SlicedSearch):
     prefetch
         Prefetch the selected cell's neighbourhood (see :func:`flat_slice`; no effect on results,
         ``benchmarks/bench_score_index.py`` times it off).
+    box_until
+        ``astar-po`` only: the box kernel (:mod:`planner.po_box`) while at most this many cells are
+        open, then the front kernel (0: the front kernel from the start); the same choices either
+        way, the default is the planner's, tests vary it.
     **index
         Options of the score index (:func:`planner.po_flat_index.new_index`: ``min_count``,
         ``drift``, ``per_bucket``); the defaults are the planner's (for the front rules no index
@@ -222,7 +210,7 @@ class FlatSearch(SlicedSearch):
 
     def __init__(self, succ: np.ndarray, step: np.ndarray, h: np.ndarray, e: np.ndarray,
                  s_in: np.ndarray, use_solar: bool, start: int, goal: int, mode: int, tiles_from: int = TILES_FROM,
-                 prefetch: bool = True, **index: int) -> None:
+                 prefetch: bool = True, box_until: int = BOX_UNTIL, **index: int) -> None:
         n = succ.shape[0]
         width = grid_width(succ)
         self.static = (*kernel_arrays(succ, step, h, e, s_in), bool(use_solar), int(goal), int(mode),
@@ -246,11 +234,15 @@ class FlatSearch(SlicedSearch):
         self.buf = np.empty(n)
         self.tmp = np.empty(n if keep_front else 1, np.int64)
         self.bits = (self.x.view(np.int64), self.buf.view(np.int64))
-        self.ints = np.zeros(4, np.int64)
+        self.ints = np.zeros(5, np.int64)  # the last: the box kernel's U size
         if keep_front:
             index.setdefault("min_count", FRONT_INDEX_FROM)
         self.ix = new_index(n, **index)
         self.tl = new_tiles(n if keep_front else 1, width if keep_front else 1, tiles_from)
+        self.box_until = int(box_until) if mode == MODE_PO and box_until > 0 else 0
+        if self.box_until:  # the box kernel's state; its U lives in tmp and prv until the front kernel takes them
+            self.box = (np.zeros((2, NCRIT)), np.zeros((NCRIT, NCRIT)), np.full(NCRIT, start, np.int64),
+                        np.zeros(NCRIT, np.bool_), self.tmp, self.prv[:n], np.full(n, -1, np.int64))
         self.status = RUNNING
         if self.start == self.goal:
             self.status = FOUND
@@ -264,6 +256,8 @@ class FlatSearch(SlicedSearch):
         self.ints[3] = _pool_add(self.start, self.cn, self.order_of, self.x, self.pid, self.pord, self.pos, 0,
                                  self.lohi, self.dirty, self.ix)
         self.ints[0] = 1
+        if self.box_until:
+            self.box[1][:] = self.cn[start]  # each criterion's holder: the start
 
     def slice_args(self) -> tuple:
         """The arguments of :func:`flat_slice` before ``budget``: the map's inputs, then the state."""
@@ -272,6 +266,22 @@ class FlatSearch(SlicedSearch):
                 self.ints, self.ix, self.tl)
 
     def _slice(self, budget: int) -> int:
+        if self.box_until:
+            done = int(self.ints[2])
+            fr, hc, hold, stale, uc, uw, upos = self.box
+            status = box_slice(*self.static[:7], self.static[8], self.g, self.parent, self.state, self.order_of,
+                               self.cn, self.pos, self.x, self.pid, self.pord, self.lohi, self.dirty, fr, hc, hold,
+                               stale, uc, uw, upos, self.buf, *self.bits, self.ints, self.ix, self.box_until, budget)
+            if status != RUNNING or self.ints[0] <= self.box_until:
+                return status
+            self.ints[3] = open_to_front(self.cn, self.order_of, self.x, self.pid, self.pord, self.pos,
+                                         int(self.ints[3]), self.lohi, self.dirty, self.nxt, self.prv,
+                                         self.g.shape[0], self.tmp, self.ix, self.tl)
+            self.box_until = 0
+            self.box = ()
+            budget -= int(self.ints[2]) - done
+            if budget <= 0:
+                return RUNNING
         return flat_slice(*self.slice_args(), budget)
 
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from planner.bits import bits_float
+from planner.bits import bits_float, prefetch
 from planner.po_flat_index import CRIT, VALID, ix_insert, ix_move, ix_ready, ix_remove
 from planner.po_flat_index_query import ix_candidates, ix_range
 from planner.po_flat_queue import (
@@ -304,3 +304,40 @@ def _pool_remove(v: int, x: np.ndarray, pid: np.ndarray, pord: np.ndarray, pos: 
         ix_move(last, p, ix)
     pos[v] = -1
     return last
+
+
+@njit(cache=True, inline="always")
+def _opened(j: int, counter: int, m: int, order_of: np.ndarray, state: np.ndarray) -> tuple[int, int]:
+    """Cell ``j`` opens (new, or closed and reopened): its entry order; the counter and open count."""
+    counter += 1
+    order_of[j] = counter
+    state[j] = 1
+    return counter, m + 1
+
+
+@njit(cache=True, inline="always")
+def _relaxed(j: int, q: int, d: int, ng: float, g: np.ndarray, parent: np.ndarray, cn: np.ndarray,
+             h: np.ndarray, e: np.ndarray, s_in: np.ndarray, use_solar: bool) -> None:
+    """Cell ``j`` is reached from ``q`` by move ``d`` at cost ``ng``: its cost, parent and criteria."""
+    g[j] = ng
+    parent[j] = q
+    cn[j, 0] = ng
+    cn[j, 1] = h[j]
+    cn[j, 2] = e[j]
+    cn[j, 3] = s_in[q, d] if use_solar else 0.0
+
+
+@njit(cache=True, inline="always")
+def _prefetch_around(q: int, width: int, succ: np.ndarray, g: np.ndarray, state: np.ndarray) -> None:
+    """With a grid ``width`` (0: none), ask the cache for the selected cell's successors, its cost
+    and the costs and states of the rows above and below, while the pool lets the cell go (on large
+    maps they are cache misses, which the pool's work then hides)."""
+    if width > 0:
+        prefetch(succ, succ.shape[1] * q)
+        prefetch(g, q)
+        if q >= width:
+            prefetch(g, q - width)
+            prefetch(state, q - width)
+        if q + width < succ.shape[0]:
+            prefetch(g, q + width)
+            prefetch(state, q + width)

@@ -84,14 +84,15 @@ def test_queries_answer_as_a_pass_over_the_members(seed: int) -> None:
 @pytest.mark.parametrize("corner", [False, True])
 def test_searches_through_the_tiles_equal_the_scratch_kernel(seed: int, corner: bool) -> None:
     """With the tiles queried from the first front cell on (and never), the front rules make the
-    scratch kernel's expansions and path, on solar random grids of several shapes."""
+    scratch kernel's expansions and path, on solar random grids of several shapes (the front kernel
+    from the start: ``box_until=0``)."""
     rows, cols = 14 + 4 * seed, 37 - 3 * seed
     problem = prepare(random_scenario(rows, cols, 900 + seed, 0.1 + 0.04 * seed), corner_cutting=corner)
     args = kernel_inputs(problem)
     for mode in (MODE_PO, MODE_MATLAB):
         ref = reference_kernel(*args, mode, False)
         for tiles_from in (0, 10**9):
-            flat = FlatSearch(*args, mode, tiles_from=tiles_from).run_to_end()
+            flat = FlatSearch(*args, mode, tiles_from=tiles_from, box_until=0).run_to_end()
             assert flat[1] == ref[1] and np.array_equal(flat[0], ref[0])
 
 
@@ -100,7 +101,7 @@ def test_a_large_front_goes_through_the_tiles_and_keeps_the_choices() -> None:
     default threshold as with the tiles never used."""
     problem = prepare(random_scenario(60, 60, 5, 0.2), corner_cutting=True)
     args = kernel_inputs(problem)
-    tiled, plain = FlatSearch(*args, MODE_PO), FlatSearch(*args, MODE_PO, tiles_from=10**9)
+    tiled, plain = FlatSearch(*args, MODE_PO, box_until=0), FlatSearch(*args, MODE_PO, tiles_from=10**9, box_until=0)
     widest = 0
     while not tiled.advance(50)[0]:
         widest = max(widest, int(tiled.ints[3]))

@@ -118,7 +118,7 @@ def test_indexed_searches_equal_the_scratch_kernel(seed: int) -> None:
     for mode in (MODE_NORM, MODE_PO):
         ref = reference_kernel(*args, mode, False)
         for opts in EAGER:
-            run = FlatSearch(*args, mode, **opts)
+            run = FlatSearch(*args, mode, **opts, box_until=0)
             path, expansions = run.run_to_end()
             assert expansions == ref[1] and np.array_equal(path, ref[0])
 
@@ -131,15 +131,15 @@ def test_index_on_a_large_search_changes_nothing_and_is_used() -> None:
     args = kernel_inputs(problem)
     assert not args[5]  # three criteria, as on the goal map
     for mode in (MODE_NORM, MODE_PO):
-        fast = FlatSearch(*args, mode, min_count=64)
-        plain = FlatSearch(*args, mode, min_count=10**9)
+        fast = FlatSearch(*args, mode, min_count=64, box_until=0)
+        plain = FlatSearch(*args, mode, min_count=10**9, box_until=0)
         a, b = fast.run_to_end(), plain.run_to_end()
         assert fast.ix[4][BUILDS] > 0 and plain.ix[4][BUILDS] == 0
         assert a[1] == b[1] and np.array_equal(a[0], b[0])
         if mode == MODE_NORM:  # the queue answered some of the index's selections
             qi = fast.ix[9]
             assert qi[QHITS] > 1000 and qi[QFILLS] > 0.1 * a[1], (int(qi[QHITS]), int(qi[QFILLS]), a[1])
-            off = FlatSearch(*args, mode, min_count=64, window=0.0)
+            off = FlatSearch(*args, mode, min_count=64, window=0.0, box_until=0)
             assert off.run_to_end()[1] == a[1] and off.ix[9][QHITS] == off.ix[9][QFILLS] == 0
 
 

@@ -1,0 +1,367 @@
+"""``astar-po`` without the front: the open list as ``astar-norm``'s pool, and only the front's upper
+ends (its box), from which the paper's choice follows exactly.
+
+Why this is the paper's choice (:func:`planner.po_reference.select` over the front ``F`` of the open
+list ``O``):
+
+* every criterion's minimum over ``F`` is its minimum over ``O`` (the open cell with the smallest
+  ``x_c``, ties by the other criteria in order, is dominated by none), so the normalisation needs
+  only ``F``'s maxima ``H`` beyond what the pool already keeps;
+* the normalised sum with ``F``'s ranges is non-decreasing in every criterion, also as computed in
+  floating point (each term ``(x_c - lo_c) / span_c`` rounds monotonically), so a dominated cell
+  never scores below its dominator: the smallest sum over ``O`` is the smallest over ``F``, and the
+  cells of ``O`` that attain it include every dominator of those among them that are dominated.
+  The choice is therefore the earliest entry among the cells that attain it and that no other such
+  cell dominates (:func:`_box_argmin`).
+
+Keeping ``H`` exact (per criterion a *holder*, a front cell at the maximum; a cell is *above* the
+box when it exceeds ``H`` somewhere):
+
+* a cell that enters above the box is checked against ``O`` (one vector pass): on the front it
+  raises ``H`` where it exceeds it, else it is listed in ``U`` with a *witness*, an open cell that
+  dominates it. A cell entering inside the box changes no maximum and is not checked;
+* a holder that leaves ``O``, or that an entering cell dominates, makes its criterion *stale*
+  (``H_c`` is then the front's maximum or above it): a front cell that reaches it holds it again
+  (often the holder itself, back with a cheaper path, or a successor of the expanded holder of
+  ``g``), else, before the next choice, ``H_c`` is found again by a descending scan (the open cells
+  at the largest ``x_c`` below the last one tried, each checked until one is on the front; the
+  dominated ones tried are listed in ``U``);
+* when a witness leaves, the cells it witnessed are checked again: a new witness, or the cell is
+  on the front now and raises ``H``.
+
+``U`` holds every dominated cell above the box (the cells are above it only by entering so, or by
+``H`` falling, and both list them), so no cell can join the front above the box unseen. A witness is
+looked for first among ``U``'s cells: dominated themselves, they are never chosen, and witness long.
+
+Cost per expansion, ``m`` open cells: the selection's vector passes over ``m`` (as ``astar-norm``'s
+without its index), four branch-free dominance tests per entering cell against the holders
+(whose criteria are kept beside ``H``: ``hc[c, c]`` is ``H_c``), a pass per check, and a scan of
+``U`` per leaving cell. Measured on ``mars`` (counting copies of this kernel): 0.34 checks per
+expansion at sun azimuth 70 and 0.20 at 250, 0.06 and 0.03 descending scans, ``U`` under 10 cells;
+``astar-po`` takes 0.86 and 0.74 of the front kernel's time (``python -m benchmarks.bench_astar_po``,
+"front"), 0.63-0.83 on mars-like maps of 150-500 cells a side. The front kernel keeps only the
+front, so it scans fewer members when the open list is long: on the 1000x1000 goal map of
+``benchmarks/bench_scale.py`` (2,000 open cells after 2 M expansions, half of them on the front,
+``U`` near 100) the box kernel took 1.2-2.2x the front kernel's time, which is why the planner
+hands over at :data:`planner.po_flat.BOX_UNTIL` open cells (:func:`open_to_front`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from planner.astar import FOUND, NO_PATH, RUNNING
+from planner.bits import bits_float
+from planner.po_flat_front import _dominated_member, _front_enter, _lex_sort, _scan_up
+from planner.po_flat_pool import (
+    _INDEX_MASK,
+    _SAFE_FAST,
+    KEY_ROUNDING,
+    NCRIT,
+    SCORE_SLACK,
+    _approx_scores,
+    _count_at_most,
+    _exact_score,
+    _min_key,
+    _opened,
+    _pool_add,
+    _pool_remove,
+    _prefetch_around,
+    _refresh,
+    _relaxed,
+)
+from planner.po_reference import AT_GOAL, SKIP, successor
+
+
+@njit(cache=True, inline="always")
+def _u_add(v: int, w: int, uc: np.ndarray, uw: np.ndarray, upos: np.ndarray, nu: int) -> int:
+    """List cell ``v`` in ``U`` with witness ``w`` (or give it that witness); returns ``U``'s size."""
+    p = upos[v]
+    if p >= 0:
+        uw[p] = w
+        return nu
+    uc[nu] = v
+    uw[nu] = w
+    upos[v] = nu
+    return nu + 1
+
+
+@njit(cache=True, inline="always")
+def _u_remove(v: int, uc: np.ndarray, uw: np.ndarray, upos: np.ndarray, nu: int) -> int:
+    p = upos[v]
+    last = nu - 1
+    if p != last:
+        y = uc[last]
+        uc[p] = y
+        uw[p] = uw[last]
+        upos[y] = p
+    upos[v] = -1
+    return last
+
+
+@njit(cache=True, inline="always")
+def _dominator(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, uc: np.ndarray,
+               nu: int) -> int:
+    """A pool cell that dominates cell ``v`` (-1 if none): a cell of ``U`` if one does (dominated
+    itself, it leaves only when a cheaper path reaches it, so it witnesses long), else the first in
+    one vector pass."""
+    a0, a1, a2, a3 = cn[v, 0], cn[v, 1], cn[v, 2], cn[v, 3]
+    for k in range(nu):
+        z = uc[k]
+        if (np.int64(cn[z, 0] <= a0) & np.int64(cn[z, 1] <= a1) & np.int64(cn[z, 2] <= a2)
+                & np.int64(cn[z, 3] <= a3)) != 0 and (cn[z, 0] < a0 or cn[z, 1] < a1 or cn[z, 2] < a2
+                                                      or cn[z, 3] < a3):
+            return z
+    w = _scan_up(x, count, a0, a1, a2, a3)
+    return pid[w] if w >= 0 else -1
+
+
+@njit(cache=True, inline="always")
+def _raise(v: int, cn: np.ndarray, hc: np.ndarray, hold: np.ndarray, stale: np.ndarray) -> None:
+    """Front cell ``v`` raises the box where it exceeds it, and holds a stale maximum it reaches
+    (no front cell exceeds a stale ``H_c``: it is the front's maximum or above it)."""
+    for c in range(NCRIT):
+        if cn[v, c] > hc[c, c] or (stale[c] and cn[v, c] == hc[c, c]):
+            for k in range(NCRIT):
+                hc[c, k] = cn[v, k]
+            hold[c] = v
+            stale[c] = False
+
+
+@njit(cache=True, fastmath=_SAFE_FAST, inline="always")
+def _top_below(x: np.ndarray, c: int, count: int, bound: float) -> float:
+    """The largest ``x_c`` below ``bound`` (``-inf`` if none): one vector pass."""
+    top = -np.inf
+    for i in range(count):
+        v = x[c, i]
+        top = max(top, v if v < bound else -np.inf)
+    return top
+
+
+@njit(cache=True, inline="always")
+def _first_at(x: np.ndarray, c: int, start: int, count: int, value: float) -> int:
+    """The first position from ``start`` with ``x_c == value`` (``count`` if none): one vector pass."""
+    best = np.int64(0)
+    for i in range(start, count):
+        best = max(best, (count - i) * np.int64(x[c, i] == value))
+    return count - best
+
+
+@njit(cache=True, _nrt=False)
+def _rescan(c: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, hc: np.ndarray,
+            hold: np.ndarray, uc: np.ndarray, uw: np.ndarray, upos: np.ndarray, nu: int) -> int:
+    """``H_c`` found again: the open cells in descending ``x_c``, each checked until one is on the
+    front; the dominated ones tried are listed in ``U``. Returns ``U``'s size."""
+    bound = np.inf
+    while True:
+        top = _top_below(x, c, count, bound)
+        if top == -np.inf:  # an empty pool
+            hold[c] = -1
+            return nu
+        i = _first_at(x, c, 0, count, top)
+        while i < count:
+            v = pid[i]
+            w = _dominator(v, cn, x, pid, count, uc, nu)
+            if w < 0:
+                for k in range(NCRIT):
+                    hc[c, k] = cn[v, k]
+                hold[c] = v
+                return nu
+            nu = _u_add(v, w, uc, uw, upos, nu)
+            i = _first_at(x, c, i + 1, count, top)
+        bound = top
+
+
+@njit(cache=True, inline="always")
+def _box_leave(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, hc: np.ndarray,
+               hold: np.ndarray, stale: np.ndarray, uc: np.ndarray, uw: np.ndarray, upos: np.ndarray,
+               nu: int) -> int:
+    """Cell ``v`` has left the pool: its criteria's maxima go stale if it held them, the cells it
+    witnessed are checked again. Returns ``U``'s size."""
+    if upos[v] >= 0:
+        nu = _u_remove(v, uc, uw, upos, nu)
+    k = 0
+    while k < nu:
+        if uw[k] != v:
+            k += 1
+            continue
+        y = uc[k]
+        w = _dominator(y, cn, x, pid, count, uc, nu)
+        if w >= 0:
+            uw[k] = w
+            k += 1
+        else:  # on the front now (k then holds the last listed cell)
+            nu = _u_remove(y, uc, uw, upos, nu)
+            _raise(y, cn, hc, hold, stale)
+    for c in range(NCRIT):
+        if hold[c] == v:
+            stale[c] = True
+    return nu
+
+
+@njit(cache=True, inline="always")
+def _box_enter(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, hc: np.ndarray,
+               hold: np.ndarray, stale: np.ndarray, uc: np.ndarray, uw: np.ndarray, upos: np.ndarray,
+               nu: int) -> int:
+    """Cell ``v`` has joined the pool: a holder it dominates leaves the front (its criterion goes
+    stale); above the box, or at a stale maximum, it is checked and raises the box (or holds the
+    maximum) or is listed. Returns ``U``'s size."""
+    a0, a1, a2, a3 = cn[v, 0], cn[v, 1], cn[v, 2], cn[v, 3]
+    for c in range(NCRIT):  # branch-free tests against the holders' criteria, kept beside H
+        le = np.int64(a0 <= hc[c, 0]) & np.int64(a1 <= hc[c, 1]) & np.int64(a2 <= hc[c, 2]) & np.int64(a3 <= hc[c, 3])
+        lt = np.int64(a0 < hc[c, 0]) | np.int64(a1 < hc[c, 1]) | np.int64(a2 < hc[c, 2]) | np.int64(a3 < hc[c, 3])
+        stale[c] |= (le & lt) != 0
+    above = False
+    for c in range(NCRIT):
+        above |= cn[v, c] > hc[c, c] or (stale[c] and cn[v, c] == hc[c, c])
+    if not above:
+        return nu
+    w = _dominator(v, cn, x, pid, count, uc, nu)
+    if w >= 0:
+        return _u_add(v, w, uc, uw, upos, nu)
+    _raise(v, cn, hc, hold, stale)
+    return nu
+
+
+@njit(cache=True, inline="always")
+def _box_argmin(x: np.ndarray, pord: np.ndarray, count: int, fr: np.ndarray, buf: np.ndarray, limit: float,
+                screened: bool) -> int:
+    """Pool position of the choice among the members with ``buf[i] <= limit`` (all unless
+    ``screened``): the smallest exact score; among the members at it, the earliest entry that no
+    other member at it dominates (see the module docstring)."""
+    best_score = np.inf
+    for i in range(count):
+        if not screened or buf[i] <= limit:
+            s = _exact_score(x, i, fr)
+            buf[i] = s
+            best_score = min(best_score, s)
+        else:
+            buf[i] = np.inf
+    best = -1
+    for i in range(count):
+        if buf[i] != best_score or (best >= 0 and pord[i] > pord[best]):
+            continue
+        dominated = False
+        for k in range(count):
+            if k != i and buf[k] == best_score and _dominated_member(x, i, x[0, k], x[1, k], x[2, k], x[3, k]):
+                dominated = True
+                break
+        if not dominated:
+            best = i
+    return max(best, 0)
+
+
+@njit(cache=True, inline="always")
+def _inverse_gap(lo: float, hi: float) -> float:
+    span = hi - lo
+    return 1.0 / span if span > 0 else 0.0
+
+
+@njit(cache=True, inline="always")
+def _box_select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray, count: int, lohi: np.ndarray,
+                dirty: np.ndarray, fr: np.ndarray, hc: np.ndarray, buf: np.ndarray, bufbits: np.ndarray,
+                ix: tuple) -> int:
+    """The cell ``astar-po`` expands: the pool's minima and the front's maxima normalise."""
+    if count == 1:
+        return pid[0]
+    _refresh(xbits, count, lohi, dirty, ix)
+    r0, r1 = _inverse_gap(lohi[0, 0], hc[0, 0]), _inverse_gap(lohi[0, 1], hc[1, 1])
+    r2, r3 = _inverse_gap(lohi[0, 2], hc[2, 2]), _inverse_gap(lohi[0, 3], hc[3, 3])
+    exact = not (r0 < np.inf and r1 < np.inf and r2 < np.inf and r3 < np.inf)  # a span below 2**-1024
+    limit = np.inf
+    if not exact:
+        _approx_scores(x, count, lohi, r0, r1, r2, r3, buf)  # (reads the minima only)
+        k1 = _min_key(bufbits, count)
+        limit = bits_float(k1 & ~_INDEX_MASK) + KEY_ROUNDING + SCORE_SLACK
+        if count <= _INDEX_MASK + 1 and _count_at_most(buf, count, limit) == 1:
+            return pid[k1 & _INDEX_MASK]  # alone near the smallest: its dominators would be too
+    for c in range(NCRIT):
+        fr[0, c] = lohi[0, c]
+        fr[1, c] = hc[c, c]
+    return pid[_box_argmin(x, pord, count, fr, buf, limit, not exact)]
+
+
+@njit(cache=True, _nrt=False)
+def box_slice(
+    succ: np.ndarray, step: np.ndarray, h: np.ndarray, e: np.ndarray, s_in: np.ndarray,
+    use_solar: bool, goal: int, width: int, g: np.ndarray, parent: np.ndarray, state: np.ndarray,
+    order_of: np.ndarray, cn: np.ndarray, pos: np.ndarray, x: np.ndarray, pid: np.ndarray, pord: np.ndarray,
+    lohi: np.ndarray, dirty: np.ndarray, fr: np.ndarray, hc: np.ndarray, hold: np.ndarray, stale: np.ndarray,
+    uc: np.ndarray, uw: np.ndarray, upos: np.ndarray, buf: np.ndarray, xbits: np.ndarray, bufbits: np.ndarray,
+    ints: np.ndarray, ix: tuple, open_limit: int, budget: int,
+) -> int:
+    """At most ``budget`` expansions of Alg. 1 with the ``astar-po`` rule, and none once more than
+    ``open_limit`` cells are open (then ``RUNNING``: the caller goes on with the front kernel,
+    :func:`open_to_front`); returns a status. ``ints = [open count, entry counter, expansions,
+    pool count, U's size]``; ``uc``, ``uw``, ``upos``: ``U``'s cells, their witnesses, each cell's
+    place in ``U`` (-1 when not listed)."""
+    m = ints[0]
+    counter = ints[1]
+    expansions = ints[2]
+    count = ints[3]
+    nu = ints[4]
+    status = NO_PATH
+    while m > 0:
+        if budget <= 0 or m > open_limit:
+            status = RUNNING
+            break
+        for c in range(NCRIT):
+            if stale[c]:
+                nu = _rescan(c, cn, x, pid, count, hc, hold, uc, uw, upos, nu)
+                stale[c] = False
+        q = _box_select(x, xbits, pid, pord, count, lohi, dirty, fr, hc, buf, bufbits, ix)
+        _prefetch_around(q, width, succ, g, state)
+        state[q] = 2
+        m -= 1
+        expansions += 1
+        budget -= 1
+        gq = g[q]
+        found = False
+        count = _pool_remove(q, x, pid, pord, pos, count, lohi, dirty, ix)
+        nu = _box_leave(q, cn, x, pid, count, hc, hold, stale, uc, uw, upos, nu)
+        for d in range(8):  # (one loop over the selected cell and its successors, as the front kernel's: slower)
+            j, ng, sj = successor(q, d, succ, goal, gq, step, state, g, parent)
+            if sj == SKIP:
+                continue
+            if sj == AT_GOAL:
+                found = True
+                break
+            if sj == 1:
+                count = _pool_remove(j, x, pid, pord, pos, count, lohi, dirty, ix)
+                nu = _box_leave(j, cn, x, pid, count, hc, hold, stale, uc, uw, upos, nu)
+            else:
+                counter, m = _opened(j, counter, m, order_of, state)
+            _relaxed(j, q, d, ng, g, parent, cn, h, e, s_in, use_solar)
+            count = _pool_add(j, cn, order_of, x, pid, pord, pos, count, lohi, dirty, ix)
+            nu = _box_enter(j, cn, x, pid, count, hc, hold, stale, uc, uw, upos, nu)
+        if found:
+            status = FOUND
+            break
+    ints[0] = m
+    ints[1] = counter
+    ints[2] = expansions
+    ints[3] = count
+    ints[4] = nu
+    return status
+
+
+@njit(cache=True)
+def open_to_front(cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pid: np.ndarray, pord: np.ndarray,
+                  pos: np.ndarray, count: int, lohi: np.ndarray, dirty: np.ndarray, nxt: np.ndarray,
+                  prv: np.ndarray, n: int, tmp: np.ndarray, ix: tuple, tl: tuple) -> int:
+    """The front kernel's state (:mod:`planner.po_flat_front`) from the box kernel's pool of the
+    ``count`` open cells; returns the front's size.
+
+    The open cells enter the emptied pool in lexicographic order of their criteria, through the
+    front rule's own entry: a cell can be dominated only by cells before it in that order, so none
+    that has joined is ever dominated by a later one, and each is listed under a dominator or joins.
+    Once per search: ``O(m F)`` for ``m`` open cells and a front of ``F``."""
+    cells = pid[:count].copy()
+    _lex_sort(cells, count, cn)
+    dirty[:] = False
+    lohi[:] = 0.0
+    front = 0
+    for k in range(count):
+        front = _front_enter(cells[k], cn, order_of, x, pid, pord, pos, front, lohi, dirty, nxt, prv, n, tmp, ix, tl)
+    return front

@@ -1,0 +1,93 @@
+"""``astar-po`` on the box kernel (:mod:`planner.po_box`: the open list and the front's maxima, no
+front) and its hand-over to the front kernel, against recomputing the front and the normalisation
+from scratch at every expansion."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from helpers import random_scenario
+
+from planner.astar_po import MODE_PO, kernel_inputs, pareto_front, reference_kernel
+from planner.grid import neighbour_table
+from planner.plan import prepare
+from planner.po_box import _box_argmin
+from planner.po_flat import BOX_UNTIL, FlatSearch
+from planner.po_reference import kernel_arrays
+
+#: Open-list sizes at which the searches below hand over to the front kernel: never, at once, early.
+HAND_OVER = (10**9, 1, 7)
+
+
+@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("corner", [False, True])
+def test_box_searches_equal_the_scratch_kernel(seed: int, corner: bool) -> None:
+    """Same expansions and path as the reference, on solar random grids, on the box kernel alone and
+    handing over to the front kernel at several points."""
+    rows, cols = 10 + 3 * seed, 29 - 2 * seed
+    problem = prepare(random_scenario(rows, cols, 500 + seed, 0.1 + 0.03 * seed), corner_cutting=corner)
+    args = kernel_inputs(problem)
+    ref = reference_kernel(*args, MODE_PO, False)
+    for until in HAND_OVER:
+        path, expansions = FlatSearch(*args, MODE_PO, box_until=until).run_to_end()
+        assert expansions == ref[1] and np.array_equal(path, ref[0]), until
+
+
+def test_coarse_criteria_with_many_ties_keep_the_reference_choices() -> None:
+    """Small integer criteria make exact ties at the smallest sum common, between a cell and one it
+    dominates too (a criterion whose span on the front is zero does not count): the box kernel must
+    still choose among front cells only (without its tie rule, or without ``U``, about a third of
+    these searches differ)."""
+    rng = np.random.default_rng(5)
+    for t in range(150):
+        rows, cols = (int(v) for v in rng.integers(3, 14, 2))
+        free = rng.random((rows, cols)) > rng.uniform(0, 0.3)
+        free[0, 0] = free[-1, -1] = True
+        n = rows * cols
+        h = rng.integers(0, 4, n).astype(float)
+        e = rng.integers(0, 3, n).astype(float) * (1e-310 if t % 5 == 0 else 1.0)  # also spans too small to invert
+        s_in = rng.integers(0, 3, (n, 8)).astype(float)
+        step = np.ones(8) if t % 2 else np.array([1, 1, 1, 1, 2, 2, 2, 2.0])
+        args = (*kernel_arrays(neighbour_table(free), step, h, e, s_in), bool(t % 3), 0, n - 1)
+        ref = reference_kernel(*args, MODE_PO, False)
+        for until in HAND_OVER:
+            path, expansions = FlatSearch(*args, MODE_PO, box_until=until).run_to_end()
+            assert expansions == ref[1] and np.array_equal(path, ref[0]), (t, until)
+
+
+def test_a_dominated_cell_tied_at_the_smallest_sum_is_not_chosen() -> None:
+    """Two open cells with equal sums: the earlier one is dominated (worse only in ``e``, whose span
+    over the front is zero, so it counts for neither), so the later one is the front's choice."""
+    x = np.array([[0.5, 0.5], [0.5, 0.5], [1.0, 0.0], [0.0, 0.0]])  # columns: the pool's members
+    pord = np.array([0, 1], np.int64)  # the dominated member entered first
+    fr = np.array([[0.0, 0.0, 0.0, 0.0], [1.0, 1.0, 0.0, 0.0]])  # open minima, front maxima
+    assert _box_argmin(x, pord, 2, fr, np.empty(2), np.inf, False) == 1
+    x[2, 0] = 0.0  # now equal vectors: neither dominates, the earlier entry wins
+    assert _box_argmin(x, pord, 2, fr, np.empty(2), np.inf, False) == 0
+
+
+def test_the_hand_over_builds_the_front_of_the_open_list() -> None:
+    """Past ``box_until`` open cells the search goes on with the front kernel, whose pool is then
+    exactly the non-dominated open cells; the path is the box kernel's alone."""
+    problem = prepare(random_scenario(40, 40, 3, 0.15), corner_cutting=False)
+    args = kernel_inputs(problem)
+    run = FlatSearch(*args, MODE_PO, box_until=60)
+    while run.box_until and not run.advance(1)[0]:
+        pass
+    assert run.box_until == 0 and run.ints[0] > 60  # handed over
+    open_cells = np.flatnonzero(run.state == 1)
+    assert len(open_cells) == run.ints[0]
+    front = set(open_cells[pareto_front(run.cn[open_cells])].tolist())
+    assert set(run.pid[: run.ints[3]].tolist()) == front
+    assert all(run.pos[c] == -1 for c in set(open_cells.tolist()) - front)  # listed under a dominator
+    path, expansions = run.run_to_end()
+    alone = FlatSearch(*args, MODE_PO, box_until=10**9).run_to_end()
+    assert expansions == alone[1] and np.array_equal(path, alone[0])
+
+
+def test_the_planner_hands_over_on_large_open_lists_only() -> None:
+    assert 256 <= BOX_UNTIL <= 1 << 16
+    problem = prepare(random_scenario(30, 30, 1, 0.2), corner_cutting=False)
+    run = FlatSearch(*kernel_inputs(problem), MODE_PO)
+    run.run_to_end()
+    assert run.box_until == BOX_UNTIL  # a small map: the box kernel throughout
