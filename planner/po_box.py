@@ -31,7 +31,12 @@ box when it exceeds ``H`` somewhere):
 
 ``U`` holds every dominated cell above the box (the cells are above it only by entering so, or by
 ``H`` falling, and both list them), so no cell can join the front above the box unseen. A witness is
-looked for first among ``U``'s cells: dominated themselves, they are never chosen, and witness long.
+looked for first among ``U``'s cells: dominated themselves, they are not chosen while they stay so.
+
+The tie rule compares each tied cell with every pool member at the same sum: ``O(t m)`` for ``t``
+ties, which only coarse criteria reach (never on ``mars``: the fast path of one candidate within
+the slack decides every selection there). (The argument holds under the scans' fast-math flags
+too: they allow fused multiply-adds, which round monotonically, and no re-association.)
 
 Cost per expansion, ``m`` open cells: the selection's vector passes over ``m`` (as ``astar-norm``'s
 without its index), four branch-free dominance tests per entering cell against the holders
@@ -53,10 +58,9 @@ from numba import njit
 
 from planner.astar import FOUND, NO_PATH, RUNNING
 from planner.bits import bits_float
-from planner.po_flat_front import _dominated_member, _front_enter, _lex_sort, _scan_up
+from planner.po_flat_front import _dominated_member, _lex_sort, _link_after, _scan_up
 from planner.po_flat_pool import (
     _INDEX_MASK,
-    _SAFE_FAST,
     KEY_ROUNDING,
     NCRIT,
     SCORE_SLACK,
@@ -100,12 +104,12 @@ def _u_remove(v: int, uc: np.ndarray, uw: np.ndarray, upos: np.ndarray, nu: int)
     return last
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)  # called, not inlined: see "Compile time" in planner.po_flat
 def _dominator(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, uc: np.ndarray,
                nu: int) -> int:
     """A pool cell that dominates cell ``v`` (-1 if none): a cell of ``U`` if one does (dominated
-    itself, it leaves only when a cheaper path reaches it, so it witnesses long), else the first in
-    one vector pass."""
+    itself, it is not chosen while it stays so, and witnesses long), else the first in one vector
+    pass."""
     a0, a1, a2, a3 = cn[v, 0], cn[v, 1], cn[v, 2], cn[v, 3]
     for k in range(nu):
         z = uc[k]
@@ -129,7 +133,7 @@ def _raise(v: int, cn: np.ndarray, hc: np.ndarray, hold: np.ndarray, stale: np.n
             stale[c] = False
 
 
-@njit(cache=True, fastmath=_SAFE_FAST, inline="always")
+@njit(cache=True, inline="always")  # no fast math: -inf is its sentinel
 def _top_below(x: np.ndarray, c: int, count: int, bound: float) -> float:
     """The largest ``x_c`` below ``bound`` (``-inf`` if none): one vector pass."""
     top = -np.inf
@@ -224,7 +228,7 @@ def _box_enter(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: in
     return nu
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)  # called (seldom: ties within the slack)
 def _box_argmin(x: np.ndarray, pord: np.ndarray, count: int, fr: np.ndarray, buf: np.ndarray, limit: float,
                 screened: bool) -> int:
     """Pool position of the choice among the members with ``buf[i] <= limit`` (all unless
@@ -349,19 +353,29 @@ def box_slice(
 @njit(cache=True)
 def open_to_front(cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pid: np.ndarray, pord: np.ndarray,
                   pos: np.ndarray, count: int, lohi: np.ndarray, dirty: np.ndarray, nxt: np.ndarray,
-                  prv: np.ndarray, n: int, tmp: np.ndarray, ix: tuple, tl: tuple) -> int:
+                  prv: np.ndarray, n: int, ix: tuple) -> int:
     """The front kernel's state (:mod:`planner.po_flat_front`) from the box kernel's pool of the
     ``count`` open cells; returns the front's size.
 
-    The open cells enter the emptied pool in lexicographic order of their criteria, through the
-    front rule's own entry: a cell can be dominated only by cells before it in that order, so none
-    that has joined is ever dominated by a later one, and each is listed under a dominator or joins.
-    Once per search: ``O(m F)`` for ``m`` open cells and a front of ``F``."""
+    The open cells enter the emptied pool in lexicographic order of their criteria: a cell can be
+    dominated only by cells before it in that order, so one pass over the front built so far tells
+    whether it joins it or is listed under a dominator, and no cell that has joined ever leaves.
+    The tiles are left empty: the front rule's next entry fills them if the front is large enough
+    (:func:`planner.po_flat_tiles.tiles_follow`). Once per search: ``O(m F)`` for ``m`` open cells
+    and a front of ``F``."""
     cells = pid[:count].copy()
     _lex_sort(cells, count, cn)
     dirty[:] = False
     lohi[:] = 0.0
     front = 0
     for k in range(count):
-        front = _front_enter(cells[k], cn, order_of, x, pid, pord, pos, front, lohi, dirty, nxt, prv, n, tmp, ix, tl)
+        v = cells[k]
+        w = _scan_up(x, front, cn[v, 0], cn[v, 1], cn[v, 2], cn[v, 3])
+        if w >= 0:
+            _link_after(nxt, prv, n + pid[w], v)
+            pos[v] = -1
+        else:
+            nxt[n + v] = n + v
+            prv[n + v] = n + v
+            front = _pool_add(v, cn, order_of, x, pid, pord, pos, front, lohi, dirty, ix)
     return front

@@ -276,7 +276,7 @@ class FlatSearch(SlicedSearch):
                 return status
             self.ints[3] = open_to_front(self.cn, self.order_of, self.x, self.pid, self.pord, self.pos,
                                          int(self.ints[3]), self.lohi, self.dirty, self.nxt, self.prv,
-                                         self.g.shape[0], self.tmp, self.ix, self.tl)
+                                         self.g.shape[0], self.ix)
             self.box_until = 0
             self.box = ()
             budget -= int(self.ints[2]) - done
