@@ -65,7 +65,8 @@ of 221.8 s (``python -m benchmarks.bench_first_plan --cold``; part of it is that
 is no longer warmed up with it), with the same search states and ``benchmarks/ab_kernel.py``
 within its run-to-run spread of the inlined version.
 Memory: about 150 bytes per grid cell (56 of them the index's), 12 more for ``astar-po``'s tiles,
-allocated lazily (``np.empty``).
+allocated lazily (``np.empty``), and 8 for the box kernel's places in its list ``U`` (set at the
+start: the list itself lives in the front's arrays until the hand-over).
 """
 
 from __future__ import annotations
