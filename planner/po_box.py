@@ -44,10 +44,12 @@ without its index), four branch-free dominance tests per entering cell against t
 ``U`` per leaving cell. Measured on ``mars`` (counting copies of this kernel): 0.34 checks per
 expansion at sun azimuth 70 and 0.20 at 250, 0.06 and 0.03 descending scans, ``U`` under 10 cells;
 ``astar-po`` takes 0.86 and 0.74 of the front kernel's time (``python -m benchmarks.bench_astar_po``,
-"front"), 0.63-0.83 on mars-like maps of 150-500 cells a side. The front kernel keeps only the
-front, so it scans fewer members when the open list is long: on the 1000x1000 goal map of
-``benchmarks/bench_scale.py`` (2,000 open cells after 2 M expansions, half of them on the front,
-``U`` near 100) the box kernel took 1.2-2.2x the front kernel's time, which is why the planner
+"front"), 0.40-0.90 on mars-like maps of 150-500 cells a side (``python -m benchmarks.bench_box``).
+The front kernel keeps only the front, so it scans fewer members when the open list is long: on
+the 1000x1000 goal map of ``benchmarks/bench_scale.py`` (2,000 open cells after 2 M expansions,
+half of them on the front, ``U`` near 100) the box kernel alone, never handing over, took 1.22x
+and 2.16x the front kernel's time over expansions 1-2 M and 2-3 M (``bench_box --until 0
+1000000000`` times its first 5 M expansions so), which is why the planner
 hands over at :data:`planner.po_flat.BOX_UNTIL` open cells (:func:`open_to_front`).
 """
 
@@ -104,6 +106,14 @@ def _u_remove(v: int, uc: np.ndarray, uw: np.ndarray, upos: np.ndarray, nu: int)
     return last
 
 
+@njit(cache=True, inline="always")
+def _dominates(b0: float, b1: float, b2: float, b3: float, a0: float, a1: float, a2: float, a3: float) -> bool:
+    """Whether the vector ``b`` dominates ``a``: two branch-free sign tests."""
+    le = np.int64(b0 <= a0) & np.int64(b1 <= a1) & np.int64(b2 <= a2) & np.int64(b3 <= a3)
+    lt = np.int64(b0 < a0) | np.int64(b1 < a1) | np.int64(b2 < a2) | np.int64(b3 < a3)
+    return (le & lt) != 0
+
+
 @njit(cache=True, _nrt=False)  # called, not inlined: see "Compile time" in planner.po_flat
 def _dominator(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, uc: np.ndarray,
                nu: int) -> int:
@@ -113,9 +123,7 @@ def _dominator(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: in
     a0, a1, a2, a3 = cn[v, 0], cn[v, 1], cn[v, 2], cn[v, 3]
     for k in range(nu):
         z = uc[k]
-        if (np.int64(cn[z, 0] <= a0) & np.int64(cn[z, 1] <= a1) & np.int64(cn[z, 2] <= a2)
-                & np.int64(cn[z, 3] <= a3)) != 0 and (cn[z, 0] < a0 or cn[z, 1] < a1 or cn[z, 2] < a2
-                                                      or cn[z, 3] < a3):
+        if _dominates(cn[z, 0], cn[z, 1], cn[z, 2], cn[z, 3], a0, a1, a2, a3):
             return z
     w = _scan_up(x, count, a0, a1, a2, a3)
     return pid[w] if w >= 0 else -1
@@ -212,10 +220,8 @@ def _box_enter(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: in
     stale); above the box, or at a stale maximum, it is checked and raises the box (or holds the
     maximum) or is listed. Returns ``U``'s size."""
     a0, a1, a2, a3 = cn[v, 0], cn[v, 1], cn[v, 2], cn[v, 3]
-    for c in range(NCRIT):  # branch-free tests against the holders' criteria, kept beside H
-        le = np.int64(a0 <= hc[c, 0]) & np.int64(a1 <= hc[c, 1]) & np.int64(a2 <= hc[c, 2]) & np.int64(a3 <= hc[c, 3])
-        lt = np.int64(a0 < hc[c, 0]) | np.int64(a1 < hc[c, 1]) | np.int64(a2 < hc[c, 2]) | np.int64(a3 < hc[c, 3])
-        stale[c] |= (le & lt) != 0
+    for c in range(NCRIT):  # the holders' criteria are kept beside H: no lookup of the holder
+        stale[c] |= _dominates(a0, a1, a2, a3, hc[c, 0], hc[c, 1], hc[c, 2], hc[c, 3])
     above = False
     for c in range(NCRIT):
         above |= cn[v, c] > hc[c, c] or (stale[c] and cn[v, c] == hc[c, c])
@@ -324,7 +330,7 @@ def box_slice(
         found = False
         count = _pool_remove(q, x, pid, pord, pos, count, lohi, dirty, ix)
         nu = _box_leave(q, cn, x, pid, count, hc, hold, stale, uc, uw, upos, nu)
-        for d in range(8):  # (one loop over the selected cell and its successors, as the front kernel's: slower)
+        for d in range(8):  # the loop of flat_slice's astar-norm branch, with the box's two rules
             j, ng, sj = successor(q, d, succ, goal, gq, step, state, g, parent)
             if sj == SKIP:
                 continue

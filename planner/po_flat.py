@@ -179,10 +179,11 @@ FRONT_INDEX_FROM = 10**12
 
 #: ``astar-po`` runs on the box kernel (:mod:`planner.po_box`) while at most this many cells are
 #: open, then on the front kernel, built once from the open list (:func:`planner.po_box.open_to_front`).
-#: Measured (single runs, same searches): the first 5 M expansions of the 1000x1000 goal map of
-#: ``benchmarks/bench_scale.py`` took 11.3 s with 2048, as with the front kernel from the start
-#: (1536: 11.8 s, 3072: 15.9 s: the open list outgrows the box kernel's passes); a 500x500
-#: mars-like map 3.1 s against the front kernel's 4.2 s, 250x250 0.20 s against 0.32 s.
+#: Measured with ``python -m benchmarks.bench_box --until 0 2048 1536 3072`` (single runs, same
+#: searches): the first 5 M expansions of the 1000x1000 goal map of ``benchmarks/bench_scale.py``
+#: took 1.08 of the front kernel's time with 2048, 1.00 with 1536 and 1.54 with 3072 (the open list
+#: outgrows the box kernel's passes), and 0.92 with 2048 in a second run; mars-like maps of 250 and
+#: 500 cells a side, whose open lists stay shorter, 0.40-0.58 and 0.66-0.90.
 BOX_UNTIL = 2048
 
 

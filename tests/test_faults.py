@@ -142,7 +142,7 @@ def test_time_limit_stops_a_search_and_keeps_the_others(big_map: Path) -> None:
     assert po["expansions"] > 100_000 and 1.5 <= po["time_s"] < 2.5  # it stopped itself, and says where
     assert p.stderr.splitlines() == ["rover plan: error: astar-po: stopped at the time limit of 1.5 s "
                                      f"(--time-limit) after {po['expansions']:,} expansions; no path"]
-    assert not po["found"] and "time limit" in po["error"] and astar["found"]
+    assert not po["found"] and "time limit" in po["error"] and po["stopped"] == "time limit" and astar["found"]
 
 
 def test_which_searches_stop_themselves_at_a_time_limit() -> None:

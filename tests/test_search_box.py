@@ -85,8 +85,7 @@ def test_the_hand_over_builds_the_front_of_the_open_list() -> None:
     assert expansions == alone[1] and np.array_equal(path, alone[0])
 
 
-def test_the_planner_hands_over_on_large_open_lists_only() -> None:
-    assert 256 <= BOX_UNTIL <= 1 << 16
+def test_the_planner_keeps_the_box_kernel_on_a_small_map() -> None:
     problem = prepare(random_scenario(30, 30, 1, 0.2), corner_cutting=False)
     run = FlatSearch(*kernel_inputs(problem), MODE_PO)
     run.run_to_end()
