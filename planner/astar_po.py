@@ -262,15 +262,20 @@ def paper_kernel(
 @functools.cache
 def _warm_up(kernel: str) -> None:
     """Compile (or load from the cache) ``kernel`` (one of :data:`KERNELS`) for the planner's
-    argument types, and only that one: a search never compiles the kernel it does not run."""
+    argument types, and only that one: a search never compiles the kernel it does not run. The
+    flat kernel's ``astar-po`` hands over from the box kernel to the front kernel after its first
+    expansion here (two cells open), so the hand-over and the front kernel are loaded too: a long
+    search would otherwise compile them when its open list grows, inside a time limit and in
+    the search's own process (:mod:`sim.experiments.workers` warms up before it forks)."""
     succ = np.full((4, 8), -1, np.int32)
-    succ[0, 4], succ[1, 6] = 1, 3
+    succ[0, 4], succ[0, 5], succ[1, 6] = 1, 2, 3
     for solar in (False, True):
         for mode in (MODE_NORM, MODE_PO):
             if kernel == "tree":
                 paper_kernel(succ, np.ones(8), np.zeros(4), np.zeros(4), np.zeros((4, 8)), solar, 0, 3, mode, 2)
             else:
-                flat_kernel(succ, np.ones(8), np.zeros(4), np.zeros(4), np.zeros((4, 8)), solar, 0, 3, mode)
+                flat_kernel(succ, np.ones(8), np.zeros(4), np.zeros(4), np.zeros((4, 8)), solar, 0, 3, mode,
+                            box_until=1)
 
 
 def criteria_layers(problem: SearchProblem) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:

@@ -46,18 +46,6 @@ def big_map(tmp_path_factory) -> Path:  # noqa: ANN001
     return path
 
 
-@pytest.fixture(scope="module")
-def po_compiled() -> None:
-    """``astar-po``'s kernels compiled and cached (the box kernel, its hand-over, the front kernel):
-    on a cold cache a time-limited child would spend its time compiling them and be stopped first."""
-    from planner.astar_po import MODE_PO, kernel_inputs
-    from planner.plan import prepare
-    from planner.po_flat import FlatSearch
-    from planner.scenarios import load_scenario
-
-    FlatSearch(*kernel_inputs(prepare(load_scenario("mars"))), MODE_PO, box_until=16).run_to_end()
-
-
 class Rover:
     """``python -m sim.cli ARGS`` in its own session (a process group, as a terminal makes it)."""
 
@@ -145,7 +133,7 @@ def test_a_signal_stops_a_long_search_within_a_second(big_map: Path, sig: int, s
         r.kill()
 
 
-def test_time_limit_stops_a_search_and_keeps_the_others(big_map: Path, po_compiled: None) -> None:
+def test_time_limit_stops_a_search_and_keeps_the_others(big_map: Path) -> None:
     t0 = time.monotonic()
     p = subprocess.run([sys.executable, "-m", "sim.cli", "plan", str(big_map), "-a", "astar-po", "-a", "astar",
                         "--json", "--time-limit", "1.5"], capture_output=True, text=True, timeout=120)
