@@ -211,10 +211,14 @@ def test_spans_too_small_to_invert_fall_back_to_exact_scores() -> None:
 
 def test_a_search_compiles_only_the_kernel_it_runs() -> None:
     """A fresh process's ``astar-norm`` and ``astar-po`` load or compile the flat kernel and never
-    the tree kernel (whose cold compile would add tens of seconds to a first search)."""
+    the tree kernel (whose cold compile would add tens of seconds to a first search); ``astar-po``
+    on a map too small to hand over to the front kernel has loaded the hand-over and the front
+    kernel all the same (its warm-up does), so a long search does not compile them midway."""
     code = ("from planner.plan import plan, prepare; from planner.scenarios import load_scenario; "
-            "from planner import astar_po, po_flat; p = prepare(load_scenario('paper-sim:0')); "
-            "[plan(p, a) for a in ('astar-norm', 'astar-po')]; "
-            "print(len(po_flat.flat_slice.signatures), len(astar_po._paper_slice.signatures))")
+            "from planner import astar_po, po_box, po_flat; p = prepare(load_scenario('paper-sim:0')); "
+            "r = plan(p, 'astar-po'); assert r.expansions < 2048; "
+            "print(len(po_flat.flat_slice.signatures), len(po_box.open_to_front.signatures), "
+            "len(astar_po._paper_slice.signatures)); plan(p, 'astar-norm'); "
+            "print(len(astar_po._paper_slice.signatures))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
-    assert int(out[0]) >= 1 and int(out[1]) == 0, out
+    assert int(out[0]) >= 1 and int(out[1]) == 1 and int(out[2]) == int(out[3]) == 0, out
