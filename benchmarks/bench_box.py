@@ -14,34 +14,22 @@ from __future__ import annotations
 
 import argparse
 import time
-from collections.abc import Callable
 
 import numpy as np
 
 from benchmarks.bench_scale import _goal_inputs
+from benchmarks.common import best_of_alternating
 from planner.astar_po import MODE_NORM, MODE_PO, kernel_inputs
 from planner.plan import prepare
 from planner.po_flat import BOX_UNTIL, FlatSearch
 from planner.scenarios import load_scenario, mars
 
 
-def _best(fns: dict[str, Callable[[], tuple[np.ndarray, int]]], repeat: int) -> tuple[dict[str, float], dict]:
-    """Best time of each function over ``repeat`` alternating rounds, and each one's last result."""
-    best = {k: np.inf for k in fns}
-    out = {}
-    for _ in range(repeat):
-        for k, f in fns.items():
-            t0 = time.perf_counter()
-            out[k] = f()
-            best[k] = min(best[k], time.perf_counter() - t0)
-    return best, out
-
-
 def _compare(name: str, args: tuple, repeat: int) -> None:
     fns = {"norm": lambda: FlatSearch(*args, MODE_NORM).run_to_end(),
            "front": lambda: FlatSearch(*args, MODE_PO, box_until=0).run_to_end(),
            "planner": lambda: FlatSearch(*args, MODE_PO).run_to_end()}
-    t, out = _best(fns, repeat)
+    t, out = best_of_alternating(fns, repeat)
     same = out["front"][1] == out["planner"][1] and np.array_equal(out["front"][0], out["planner"][0])
     print(f"{name:14s} {out['planner'][1]:>10,} exp  front {t['front'] * 1e3:9.2f} ms  planner "
           f"{t['planner'] * 1e3:9.2f} ms  planner/front {t['planner'] / t['front']:.2f}  "

@@ -14,12 +14,20 @@ from typing import Any
 
 def best_of(fn: Callable[[], Any], repeat: int = 5) -> tuple[float, Any]:
     """Smallest wall time over ``repeat`` calls, and the last call's result."""
-    best = float("inf")
-    out = None
+    best, out = best_of_alternating({"": fn}, repeat)
+    return best[""], out.get("")
+
+
+def best_of_alternating(fns: dict[str, Callable[[], Any]], repeat: int = 5) -> tuple[dict[str, float], dict[str, Any]]:
+    """Smallest wall time of each function over ``repeat`` rounds that call them in turn (so all see
+    the same stretches of a shared machine), and each one's last result."""
+    best = dict.fromkeys(fns, float("inf"))
+    out: dict[str, Any] = {}
     for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
+        for k, fn in fns.items():
+            t0 = time.perf_counter()
+            out[k] = fn()
+            best[k] = min(best[k], time.perf_counter() - t0)
     return best, out
 
 
