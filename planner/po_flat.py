@@ -288,8 +288,8 @@ class FlatSearch(SlicedSearch):
 
 
 def flat_kernel(succ: np.ndarray, step: np.ndarray, h: np.ndarray, e: np.ndarray, s_in: np.ndarray,
-                use_solar: bool, start: int, goal: int, mode: int, **index: int) -> tuple[np.ndarray, int]:
+                use_solar: bool, start: int, goal: int, mode: int, **options: int) -> tuple[np.ndarray, int]:
     """Alg. 1 with the chosen selection rule on the flat kernel, run to the end; returns
     ``(flat path, expansions)``, the same as :func:`planner.po_reference.reference_kernel`
-    (``index``: options of the score index, see :class:`FlatSearch`)."""
-    return FlatSearch(succ, step, h, e, s_in, use_solar, start, goal, mode, **index).run_to_end()
+    (``options``: :class:`FlatSearch`'s, such as ``box_until`` or the score index's)."""
+    return FlatSearch(succ, step, h, e, s_in, use_solar, start, goal, mode, **options).run_to_end()

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from helpers import random_scenario
 
-from planner.astar_po import MODE_PO, kernel_inputs, pareto_front, reference_kernel
+from planner.astar_po import MODE_NORM, MODE_PO, kernel_inputs, pareto_front, reference_kernel
 from planner.grid import neighbour_table
 from planner.plan import prepare
 from planner.po_box import _box_argmin
@@ -36,8 +36,8 @@ def test_box_searches_equal_the_scratch_kernel(seed: int, corner: bool) -> None:
 def test_coarse_criteria_with_many_ties_keep_the_reference_choices() -> None:
     """Small integer criteria make exact ties at the smallest sum common, between a cell and one it
     dominates too (a criterion whose span on the front is zero does not count): the box kernel must
-    still choose among front cells only (without its tie rule, or without ``U``, about a third of
-    these searches differ)."""
+    still choose among front cells only (a development variant without its tie rule fails here at
+    the second search)."""
     rng = np.random.default_rng(5)
     for t in range(150):
         rows, cols = (int(v) for v in rng.integers(3, 14, 2))
@@ -85,8 +85,17 @@ def test_the_hand_over_builds_the_front_of_the_open_list() -> None:
     assert expansions == alone[1] and np.array_equal(path, alone[0])
 
 
-def test_the_planner_keeps_the_box_kernel_on_a_small_map() -> None:
+def test_the_planner_runs_astar_po_on_the_box_kernel_and_astar_norm_never() -> None:
+    """The planner's defaults: ``astar-po`` on the box kernel (on a map smaller than ``BOX_UNTIL``
+    throughout, with the front kernel's search), ``astar-norm`` on its own pool only."""
     problem = prepare(random_scenario(30, 30, 1, 0.2), corner_cutting=False)
-    run = FlatSearch(*kernel_inputs(problem), MODE_PO)
-    run.run_to_end()
-    assert run.box_until == BOX_UNTIL  # a small map: the box kernel throughout
+    args = kernel_inputs(problem)
+    run = FlatSearch(*args, MODE_PO)
+    assert run.box_until == BOX_UNTIL and len(run.box) == 7
+    path, expansions = run.run_to_end()
+    assert run.box_until == BOX_UNTIL  # no hand-over
+    front = FlatSearch(*args, MODE_PO, box_until=0)
+    assert front.box_until == 0
+    other_path, other_expansions = front.run_to_end()
+    assert other_expansions == expansions and np.array_equal(other_path, path)
+    assert FlatSearch(*args, MODE_NORM).box_until == 0

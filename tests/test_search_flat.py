@@ -216,7 +216,7 @@ def test_a_search_compiles_only_the_kernel_it_runs() -> None:
     kernel all the same (its warm-up does), so a long search does not compile them midway."""
     code = ("from planner.plan import plan, prepare; from planner.scenarios import load_scenario; "
             "from planner import astar_po, po_box, po_flat; p = prepare(load_scenario('paper-sim:0')); "
-            "assert p.scenario.costmap.obstacle.size <= 2048; plan(p, 'astar-po'); "  # (fewer cells than BOX_UNTIL)
+            "assert p.scenario.costmap.obstacle.size <= po_flat.BOX_UNTIL; plan(p, 'astar-po'); "  # no hand-over
             "print(len(po_flat.flat_slice.signatures), len(po_box.open_to_front.signatures), "
             "len(astar_po._paper_slice.signatures)); plan(p, 'astar-norm'); "
             "print(len(astar_po._paper_slice.signatures))")
