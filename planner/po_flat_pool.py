@@ -1,5 +1,7 @@
 """The selection pool of the flat kernel (:mod:`planner.po_flat`): members' criteria in dense
-columns, their exact ranges, entry and removal, and the paper's selection over them."""
+columns, their exact ranges, entry and removal, and the paper's selection over them; and the
+small steps of an expansion that the front kernel and the box kernel (:mod:`planner.po_box`) share
+(a cell opened, a cell relaxed, the selected cell's neighbourhood prefetched)."""
 
 from __future__ import annotations
 
