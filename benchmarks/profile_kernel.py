@@ -36,12 +36,15 @@ from benchmarks.bench_scale import goal_search
 from planner.astar import RUNNING
 from planner.po_flat import flat_slice
 run = goal_search(sys.argv[1])
-run.advance(1000)  # compiled (or loaded) here: the search's own version of the kernel
+# Untimed to --start first: astar-po runs the box kernel until its open list reaches BOX_UNTIL
+# cells, so the front kernel is compiled (or loaded) only once the search has handed over.
+run.advance(max(int(sys.argv[2]), 1000))
+if not flat_slice.overloads:
+    sys.exit("the search has not reached the flat kernel yet: raise --start")
 cres = list(flat_slice.overloads.values())[-1]
 addr = cres.library.get_pointer_to_function(cres.fndesc.llvm_func_name)
 with open(sys.argv[3], "wb") as fh:
     fh.write(ctypes.string_at(addr, int(sys.argv[4])))
-run.advance(int(sys.argv[2]))
 print(addr, flush=True)
 while run.status == RUNNING:  # until killed, or the search ends
     run.advance(200_000)

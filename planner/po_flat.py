@@ -28,8 +28,11 @@ scratch (:func:`planner.po_reference.select`):
   member's position in the low bits), a third counts the members within ``1e-8`` of it. When that
   is one, the key names the exact argmin; otherwise those members are scored exactly as
   the reference does (``sum((x - lo) / span)`` in criterion order, zero-range criteria skipped)
-  and the smallest exact score wins, ties to the earliest entry. ``astar-po-matlab`` takes the
-  smallest ``g``.
+  and the smallest exact score wins, ties to the earliest entry. From 512 members on
+  (:data:`planner.po_flat_queue.SCAN_FROM`; ``astar-po``'s front, which has no index) the pass also
+  scores exactly the members within ``1e-3`` of the smallest and keeps them as the queue of next
+  choices (:mod:`planner.po_flat_queue`), which answers the following selections while it holds
+  one, as it does the index's. ``astar-po-matlab`` takes the smallest ``g``.
 * **Box** (``astar-po`` while at most :data:`BOX_UNTIL` cells are open): the pool is the open list,
   as for ``astar-norm``, and only the front's maxima are kept (:mod:`planner.po_box`: the front's
   minima are the open list's, and with the front's ranges no dominated cell scores below its
@@ -205,8 +208,9 @@ class FlatSearch(SlicedSearch):
         open, then the front kernel (0: the front kernel from the start); the same choices either
         way, the default is the planner's, tests vary it.
     **index
-        Options of the score index (:func:`planner.po_flat_index.new_index`: ``min_count``,
-        ``drift``, ``per_bucket``); the defaults are the planner's (for the front rules no index
+        Options of the score index and its queue of next choices
+        (:func:`planner.po_flat_index.new_index`: ``min_count``, ``drift``, ``per_bucket``,
+        ``window``, ``queue_from``); the defaults are the planner's (for the front rules no index
         unless ``min_count`` is given, :data:`FRONT_INDEX_FROM`), tests vary them.
     """
 

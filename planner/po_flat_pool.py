@@ -14,6 +14,7 @@ from planner.po_flat_index_query import ix_candidates, ix_range
 from planner.po_flat_queue import (
     NQ_MOVED,
     NQ_OFF,
+    QFROM,
     QNPEND,
     QPENDS,
     QT,
@@ -173,14 +174,24 @@ def _select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray,
         return pid[best]
     _refresh(xbits, count, lohi, dirty, ix)
     r0, r1, r2, r3 = _inverse_span(lohi, 0), _inverse_span(lohi, 1), _inverse_span(lohi, 2), _inverse_span(lohi, 3)
+    qf, qi = ix[7], ix[9]
     if not (r0 < np.inf and r1 < np.inf and r2 < np.inf and r3 < np.inf):
-        nq_off(ix[9])
+        nq_off(qi)
         return pid[_exact_argmin(x, pord, count, lohi, buf, np.inf, False)]  # a span below 2**-1024
-    if ix_ready(x, count, lohi, r0, r1, r2, r3, ix):
+    indexed = ix_ready(x, count, lohi, r0, r1, r2, r3, ix)
+    queued = qf[QWIN] > 0.0 and count >= qi[QFROM]
+    if indexed or queued:  # the queue of next choices first (one call site: inlined once)
+        p = _queue_select(x, pid, pord, pos, count, lohi, ix)
+        if p >= 0:
+            return pid[p]
+    else:
+        nq_off(qi)
+    if indexed:
         return pid[_index_select(x, pid, pord, pos, count, lohi, r0, r1, r2, r3, buf, ix)]
-    nq_off(ix[9])
     _approx_scores(x, count, lohi, r0, r1, r2, r3, buf)
     k1 = _min_key(bufbits, count)
+    if queued:
+        return pid[_scan_fill(x, pid, pord, count, lohi, buf, k1, ix[6][1], qf, ix[8], qi)]
     limit = bits_float(k1 & ~_INDEX_MASK) + KEY_ROUNDING + SCORE_SLACK  # every score that can be the smallest is below
     if count <= _INDEX_MASK + 1 and _count_at_most(buf, count, limit) == 1:
         return pid[k1 & _INDEX_MASK]  # the only member near the smallest score: the exact argmin
@@ -188,28 +199,35 @@ def _select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray,
 
 
 @njit(cache=True, inline="always")
+def _queue_select(x: np.ndarray, pid: np.ndarray, pord: np.ndarray, pos: np.ndarray, count: int, lohi: np.ndarray,
+                  ix: tuple) -> int:
+    """Pool position of the queue of next choices' answer (:mod:`planner.po_flat_queue`: its
+    entries scored again when the ranges moved, the members that entered since scored and kept),
+    or -1 when it holds none (it is then off, to be filled by this selection)."""
+    qf, qx, qi = ix[7], ix[8], ix[9]
+    state = nq_state(lohi, SCORE_SLACK, qf, qi)
+    if state == NQ_OFF:
+        return -1
+    if state == NQ_MOVED:  # the entries' scores with the new ranges
+        nq_rescore(lohi, qf, qx, qi)
+        nq_sort(qf, qx, qi)
+    for k in range(qi[QNPEND]):  # the members that entered since the last selection
+        v = qi[QPENDS + k]
+        p = pos[v]
+        if 0 <= p < count and pid[p] == v:
+            s = _exact_score(x, p, lohi)
+            if s < qf[QT]:
+                nq_keep(s, p, x, pid, pord, qf, qx, qi)
+    return nq_first(x, pid, pord, pos, count, qf, qx, qi)
+
+
+@njit(cache=True, inline="always")
 def _index_select(x: np.ndarray, pid: np.ndarray, pord: np.ndarray, pos: np.ndarray, count: int, lohi: np.ndarray,
                   r0: float, r1: float, r2: float, r3: float, buf: np.ndarray, ix: tuple) -> int:
-    """Pool position of the selection through the score index (:mod:`planner.po_flat_index`): the
-    queue of next choices while it holds one (:mod:`planner.po_flat_queue`; its entries scored
-    again when the ranges moved), else the index's candidates within the queue's window, scored
+    """Pool position of the selection through the score index (:mod:`planner.po_flat_index`) when
+    the queue of next choices had none: the index's candidates within the queue's window, scored
     exactly, the least chosen (ties to the earliest entry) and the others queued."""
     hn, ixi, work, qf, qx, qi = ix[1], ix[4], ix[6], ix[7], ix[8], ix[9]
-    state = nq_state(lohi, SCORE_SLACK, qf, qi)
-    if state != NQ_OFF:
-        if state == NQ_MOVED:  # the entries' scores with the new ranges
-            nq_rescore(lohi, qf, qx, qi)
-            nq_sort(qf, qx, qi)
-        for k in range(qi[QNPEND]):  # the members that entered since the last selection
-            v = qi[QPENDS + k]
-            p = pos[v]
-            if 0 <= p < count and pid[p] == v:
-                s = _exact_score(x, p, lohi)
-                if s < qf[QT]:
-                    nq_keep(s, p, x, pid, pord, qf, qx, qi)
-        p = nq_first(x, pid, pord, pos, count, qf, qx, qi)
-        if p >= 0:
-            return p
     b = ixi[CRIT]
     slack = max(PRUNE_SLACK, qf[QWIN])
     ncand, best = ix_candidates(lohi[0, b], lohi[1, b], (r0, r1, r2, r3)[b], slack, ix, buf)
@@ -227,8 +245,48 @@ def _index_select(x: np.ndarray, pid: np.ndarray, pord: np.ndarray, pos: np.ndar
                 best_p = p
                 best_score = sc
     if qf[QWIN] > 0.0:
-        nq_fill(best_score, x, pid, pord, lohi, work[1], buf, kept, SCORE_SLACK, qf, qx, qi)
+        nq_fill(best_score, x, pid, pord, lohi, work[1], buf, kept, SCORE_SLACK, qf[QWIN], qf, qx, qi)
     return best_p
+
+
+#: Most members a scan's fill scores exactly: past it, the window is narrowed (:func:`_scan_fill`).
+FILL_CAP = 64
+
+
+@njit(cache=True, _nrt=False)  # called, not inlined: see "Compile time" in planner.po_flat
+def _scan_fill(x: np.ndarray, pid: np.ndarray, pord: np.ndarray, count: int, lohi: np.ndarray, buf: np.ndarray,
+               k1: int, cand: np.ndarray, qf: np.ndarray, qx: np.ndarray, qi: np.ndarray) -> int:
+    """Pool position of the selection from a vector pass (``buf``: the approximate scores, ``k1``
+    their smallest key), and the queue of next choices filled from it.
+
+    Every member whose approximate score is within the window of the smallest key (plus the
+    rounding of keys and scores) is scored exactly: a superset of the members whose exact score is
+    within the window of the least, less :data:`SCORE_SLACK`, which :func:`nq_fill` keeps. When more
+    than :data:`FILL_CAP` members lie within it, the window is narrowed sixteen-fold (the queue then
+    holds fewer, and ends sooner), down to none (the members that can be the smallest only).
+    """
+    floor = bits_float(k1 & ~_INDEX_MASK) + KEY_ROUNDING + SCORE_SLACK
+    window = qf[QWIN]
+    while window > 0.0 and _count_at_most(buf, count, floor + window) > FILL_CAP:
+        window = window / 16.0 if window > 1e-7 else 0.0
+    limit = floor + window
+    kept = 0
+    best_p = -1
+    best_score = np.inf
+    for i in range(count):
+        if buf[i] <= limit:
+            sc = _exact_score(x, i, lohi)
+            cand[kept] = i
+            buf[kept] = sc  # kept <= i: this member's approximate score is read already
+            kept += 1
+            if best_p < 0 or sc < best_score or (sc == best_score and pord[i] < pord[best_p]):
+                best_p = i
+                best_score = sc
+    if window > 0.0:
+        nq_fill(best_score, x, pid, pord, lohi, cand, buf, kept, SCORE_SLACK, window, qf, qx, qi)
+    else:
+        nq_off(qi)
+    return max(best_p, 0)
 
 
 @njit(cache=True, inline="always")

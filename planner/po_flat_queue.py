@@ -1,8 +1,11 @@
-"""The next choices of the flat kernel's index selection (:mod:`planner.po_flat_pool`): a short
-sorted queue that answers most selections without the score index's branch and bound.
+"""The next choices of the flat kernel's selection (:mod:`planner.po_flat_pool`): a short sorted
+queue that answers most selections without the score index's branch and bound, or, on a large
+pool without an index (``astar-po``'s front), without a vector pass over the whole pool.
 
 When the index selects (:func:`planner.po_flat_pool._index_select`), its branch and bound runs
-with a wider slack, the ``window`` ``w``, and every member whose exact score is below
+with a wider slack, the ``window`` ``w``; when a pool of at least :data:`SCAN_FROM` members is
+scanned, every member within ``w`` of the smallest approximate score is scored exactly
+(:func:`planner.po_flat_pool._scan_fill`, ``w`` narrowed when too many are). Every member whose exact score is below
 ``T = s* + w`` (``s*`` the smallest, less :data:`planner.po_flat_pool.SCORE_SLACK`: the branch and
 bound's guarantee holds up to the scores' rounding) is kept here, sorted by ``(score, entry
 order)``, at most :data:`QCAP` of them (past that, ``T`` is lowered to the first score not kept).
@@ -22,16 +25,20 @@ The queue holds *every* member whose score is below ``T``, and keeps holding the
 
 So the first live entry is the exact argmin of ``(score, entry order)`` over the whole pool, the
 choice the vector pass makes. A queue run dry, too many entries between two selections, or a
-selection by another path (:func:`nq_off`) end it; the next index selection fills it again. On
-the 1000x1000 goal map it answers 74.6-78.9 % of the selections up to 80 M expansions and
+selection by another path (:func:`nq_off`) end it; the next index selection or large scan fills
+it again. On the 1000x1000 goal map it answers 74.6-78.9 % of the selections up to 80 M expansions and
 56.3-59.8 % from 120 M on, where the ranges move at 59.8-63.0 % of them
 (``python -m benchmarks.bench_score_index --ranges``); the index's branch and bound runs for the rest.
+On ``astar-po``'s front there (no index: its members churn) a simulation of the queue in Python
+(a scratch script, exact scores recomputed at every step) put its answers at 76.1 %, 88.4 % and
+84.0 % of 3,000 selections from 3 M, 10 M and 30 M expansions (fronts of 1,141, 2,678 and 2,892
+cells), each a vector pass over the front saved.
 
 Arrays (``nq`` is ``(qf, qx, qi)``): ``qf`` float: the ranges the scores were made with (``lo``
 then ``hi`` of each criterion), ``T``, the window, the entries' scores; ``qx`` (NCRIT, QCAP) the
 entries' criteria; ``qi`` int: validity, first and end entry, pending count, selections answered,
-fills and range moves followed so far, then per entry its cell and entry order, then the pending
-cells.
+fills and range moves followed so far, the pool size from which scans fill it, then per entry its
+cell and entry order, then the pending cells.
 """
 
 from __future__ import annotations
@@ -53,9 +60,15 @@ WINDOW = 1e-3
 #: ``qf`` slots: the ranges the scores were made with (8), ``T``, the window, the entries' scores.
 QLO, QHI, QT, QWIN, QSC = 0, 4, 8, 9, 10
 QF_LEN = QSC + QCAP
+#: Pool size from which the selection's vector pass fills the queue too (:func:`planner.po_flat_pool._scan_fill`),
+#: so that a pool too churned for the index (``astar-po``'s front) is not scanned whole at every
+#: selection. Smaller pools are scanned: a pass over a few hundred members costs about what the
+#: queue's upkeep does.
+SCAN_FROM = 512
 #: ``qi`` slots: validity, first entry, end entry, pending count, selections answered, fills, range
-#: moves followed; then the entries' cells, their entry orders, the pending cells.
-QVALID, QHEAD, QEND, QNPEND, QHITS, QFILLS, QMOVED, QCELL = 0, 1, 2, 3, 4, 5, 6, 7
+#: moves followed, the pool size from which scans fill the queue; then the entries' cells, their
+#: entry orders, the pending cells.
+QVALID, QHEAD, QEND, QNPEND, QHITS, QFILLS, QMOVED, QFROM, QCELL = 0, 1, 2, 3, 4, 5, 6, 7, 8
 QORD = QCELL + QCAP
 QPENDS = QORD + QCAP
 QI_LEN = QPENDS + QPEND
@@ -63,12 +76,15 @@ QI_LEN = QPENDS + QPEND
 NQ_OFF, NQ_SAME, NQ_MOVED = 0, 1, 2
 
 
-def new_queue(window: float = WINDOW) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Arrays ``(qf, qx, qi)`` of an empty queue with the given window (0: never filled); ``qx``
+def new_queue(window: float = WINDOW, scan_from: int = SCAN_FROM) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Arrays ``(qf, qx, qi)`` of an empty queue with the given window (0: never filled), filled by
+    the index's selections and, from ``scan_from`` members on, by the vector pass's; ``qx``
     (NCRIT, QCAP) holds the entries' criteria."""
     qf = np.zeros(QF_LEN)
     qf[QWIN] = max(float(window), 0.0)
-    return qf, np.zeros((NCRIT, QCAP)), np.zeros(QI_LEN, np.int64)
+    qi = np.zeros(QI_LEN, np.int64)
+    qi[QFROM] = max(int(scan_from), 2)
+    return qf, np.zeros((NCRIT, QCAP)), qi
 
 
 @njit(cache=True, inline="always")
@@ -222,14 +238,15 @@ def nq_keep(s: float, p: int, x: np.ndarray, pid: np.ndarray, pord: np.ndarray, 
 
 @njit(cache=True, _nrt=False)  # called, not inlined: see "Compile time" in planner.po_flat
 def nq_fill(least: float, x: np.ndarray, pid: np.ndarray, pord: np.ndarray, lohi: np.ndarray, cand: np.ndarray,
-            score: np.ndarray, ncand: int, slack: float, qf: np.ndarray, qx: np.ndarray, qi: np.ndarray) -> None:
+            score: np.ndarray, ncand: int, slack: float, window: float, qf: np.ndarray, qx: np.ndarray,
+            qi: np.ndarray) -> None:
     """Fill the queue from a selection: ``cand[:ncand]`` the pool positions of every member whose
-    exact score (``score[:ncand]``) is within the window of the smallest, ``least``, less ``slack``
-    (the selected one among them: it stays first until it leaves the pool)."""
+    exact score (``score[:ncand]``) is within ``window`` (at most the queue's) of the smallest,
+    ``least``, less ``slack`` (the selected one among them: it stays first until it leaves the pool)."""
     for c in range(NCRIT):
         qf[QLO + c] = lohi[0, c]
         qf[QHI + c] = lohi[1, c]
-    qf[QT] = least + qf[QWIN] - slack
+    qf[QT] = least + window - slack
     qi[QHEAD] = 0
     qi[QEND] = 0
     qi[QNPEND] = 0

@@ -27,6 +27,11 @@ EAGER = ({"min_count": 2, "drift": 0.0, "per_bucket": 1, "window": 0.0},
          {"min_count": 3, "drift": 1e-3, "per_bucket": 2, "window": 1e-3},
          {"min_count": 2, "drift": 0.7, "per_bucket": 5},
          {"min_count": 2, "drift": 3.0, "per_bucket": 1, "window": 10.0})
+#: Options with no index and the queue filled by the vector pass from the smallest pools: the
+#: planner's window, one wide enough to fill (and to be narrowed past ``FILL_CAP`` members), one in between.
+SCANNED = ({"min_count": 10**9, "queue_from": 2},
+           {"min_count": 10**9, "queue_from": 2, "window": 10.0},
+           {"min_count": 10**9, "queue_from": 3, "window": 0.05})
 
 
 def check_index(ol: FlatOpenList) -> None:
@@ -61,14 +66,15 @@ def check_index(ol: FlatOpenList) -> None:
 
 @settings(max_examples=300, deadline=None)
 @given(st.integers(1, 120), st.integers(3, 4), st.integers(0, 10**6), st.sampled_from([MODE_NORM, MODE_PO]),
-       st.sampled_from(range(len(EAGER))))
-def test_indexed_selection_equals_scratch(m: int, k: int, seed: int, mode: int, opt: int) -> None:
+       st.sampled_from(EAGER + SCANNED))
+def test_indexed_selection_equals_scratch(m: int, k: int, seed: int, mode: int, opt: dict) -> None:
     """Random open lists (entries, re-entries with new criteria, removals; ties and duplicates in
-    half the runs, magnitudes 1e-3 to 1e3): the indexed choice is the one recomputed from scratch
-    after every step, and the index stays consistent."""
+    half the runs, magnitudes 1e-3 to 1e3): the indexed choice, and the scanned one with the queue
+    of next choices, is the one recomputed from scratch after every step, and the index stays
+    consistent."""
     rng = np.random.default_rng(seed)
     n = int(rng.integers(2, 90))
-    ol = FlatOpenList(n, mode, **EAGER[opt])
+    ol = FlatOpenList(n, mode, **opt)
     scale = 10.0 ** rng.integers(-3, 4, size=k)
     for cells in random_open_list_steps(ol, rng, n, k, m, scale):
         if not len(cells):
@@ -117,7 +123,7 @@ def test_indexed_searches_equal_the_scratch_kernel(seed: int) -> None:
     args = kernel_inputs(problem)
     for mode in (MODE_NORM, MODE_PO):
         ref = reference_kernel(*args, mode, False)
-        for opts in EAGER:
+        for opts in EAGER + SCANNED:
             run = FlatSearch(*args, mode, **opts, box_until=0)
             path, expansions = run.run_to_end()
             assert expansions == ref[1] and np.array_equal(path, ref[0])
@@ -141,6 +147,24 @@ def test_index_on_a_large_search_changes_nothing_and_is_used() -> None:
             assert qi[QHITS] > 1000 and qi[QFILLS] > 0.1 * a[1], (int(qi[QHITS]), int(qi[QFILLS]), a[1])
             off = FlatSearch(*args, mode, min_count=64, window=0.0, box_until=0)
             assert off.run_to_end()[1] == a[1] and off.ix[9][QHITS] == off.ix[9][QFILLS] == 0
+
+
+def test_the_scans_queue_serves_the_front_and_changes_nothing() -> None:
+    """``astar-po`` on a 150x150 map whose front grows past 64 cells, with no index (the planner's
+    for the front): with the vector pass filling the queue of next choices from 64 members, the
+    queue answers a share of the selections past that size (about a quarter of the 715 k expansions
+    of ``astar-po`` here: small fronts narrow its window), and the search is the one without it (which the
+    tests above tie to the scratch kernel), expansion for expansion; the same for ``astar-norm``."""
+    problem = prepare(random_scenario(150, 150, 41, 0.2, sun=None), corner_cutting=False)
+    args = kernel_inputs(problem)
+    for mode in (MODE_PO, MODE_NORM):
+        queued = FlatSearch(*args, mode, min_count=10**9, queue_from=64, box_until=0)
+        plain = FlatSearch(*args, mode, min_count=10**9, window=0.0, box_until=0)
+        a, b = queued.run_to_end(), plain.run_to_end()
+        assert a[1] == b[1] and np.array_equal(a[0], b[0])
+        qi = queued.ix[9]
+        assert qi[QHITS] > 0.1 * a[1] and qi[QFILLS] > 100, (int(qi[QHITS]), int(qi[QFILLS]), a[1])
+        assert plain.ix[9][QHITS] == plain.ix[9][QFILLS] == 0
 
 
 def test_queue_rescoring_is_the_exact_score() -> None:
