@@ -30,7 +30,7 @@ scratch (:func:`planner.po_reference.select`):
   the reference does (``sum((x - lo) / span)`` in criterion order, zero-range criteria skipped)
   and the smallest exact score wins, ties to the earliest entry. From 512 members on
   (:data:`planner.po_flat_queue.SCAN_FROM`; ``astar-po``'s front, which has no index) the pass also
-  scores exactly the members within ``1e-3`` of the smallest and keeps them as the queue of next
+  scores exactly the members within ``3e-3`` of the smallest and keeps them as the queue of next
   choices (:mod:`planner.po_flat_queue`), which answers the following selections while it holds
   one, as it does the index's. ``astar-po-matlab`` takes the smallest ``g``.
 * **Box** (``astar-po`` while at most :data:`BOX_UNTIL` cells are open): the pool is the open list,
@@ -210,7 +210,7 @@ class FlatSearch(SlicedSearch):
     **index
         Options of the score index and its queue of next choices
         (:func:`planner.po_flat_index.new_index`: ``min_count``, ``drift``, ``per_bucket``,
-        ``window``, ``queue_from``); the defaults are the planner's (for the front rules no index
+        ``window``, ``queue_from``, ``scan_window``); the defaults are the planner's (for the front rules no index
         unless ``min_count`` is given, :data:`FRONT_INDEX_FROM`), tests vary them.
     """
 

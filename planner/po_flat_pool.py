@@ -17,6 +17,7 @@ from planner.po_flat_queue import (
     QFROM,
     QNPEND,
     QPENDS,
+    QSWIN,
     QT,
     QWIN,
     norm_term,
@@ -179,7 +180,7 @@ def _select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray,
         nq_off(qi)
         return pid[_exact_argmin(x, pord, count, lohi, buf, np.inf, False)]  # a span below 2**-1024
     indexed = ix_ready(x, count, lohi, r0, r1, r2, r3, ix)
-    queued = qf[QWIN] > 0.0 and count >= qi[QFROM]
+    queued = qf[QSWIN] > 0.0 and count >= qi[QFROM]
     if indexed or queued:  # the queue of next choices first (one call site: inlined once)
         p = _queue_select(x, pid, pord, pos, count, lohi, ix)
         if p >= 0:
@@ -259,14 +260,14 @@ def _scan_fill(x: np.ndarray, pid: np.ndarray, pord: np.ndarray, count: int, loh
     """Pool position of the selection from a vector pass (``buf``: the approximate scores, ``k1``
     their smallest key), and the queue of next choices filled from it.
 
-    Every member whose approximate score is within the window of the smallest key (plus the
+    Every member whose approximate score is within the scans' window of the smallest key (plus the
     rounding of keys and scores) is scored exactly: a superset of the members whose exact score is
     within the window of the least, less :data:`SCORE_SLACK`, which :func:`nq_fill` keeps. When more
     than :data:`FILL_CAP` members lie within it, the window is narrowed sixteen-fold (the queue then
     holds fewer, and ends sooner), down to none (the members that can be the smallest only).
     """
     floor = bits_float(k1 & ~_INDEX_MASK) + KEY_ROUNDING + SCORE_SLACK
-    window = qf[QWIN]
+    window = qf[QSWIN]
     while window > 0.0 and _count_at_most(buf, count, floor + window) > FILL_CAP:
         window = window / 16.0 if window > 1e-7 else 0.0
     limit = floor + window

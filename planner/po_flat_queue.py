@@ -4,8 +4,9 @@ pool without an index (``astar-po``'s front), without a vector pass over the who
 
 When the index selects (:func:`planner.po_flat_pool._index_select`), its branch and bound runs
 with a wider slack, the ``window`` ``w``; when a pool of at least :data:`SCAN_FROM` members is
-scanned, every member within ``w`` of the smallest approximate score is scored exactly
-(:func:`planner.po_flat_pool._scan_fill`, ``w`` narrowed when too many are). Every member whose exact score is below
+scanned, every member within the scans' window (:data:`SCAN_WINDOW`, used as ``w`` below) of the
+smallest approximate score is scored exactly (:func:`planner.po_flat_pool._scan_fill`, ``w``
+narrowed when too many are). Every member whose exact score is below
 ``T = s* + w`` (``s*`` the smallest, less :data:`planner.po_flat_pool.SCORE_SLACK`: the branch and
 bound's guarantee holds up to the scores' rounding) is kept here, sorted by ``(score, entry
 order)``, at most :data:`QCAP` of them (past that, ``T`` is lowered to the first score not kept).
@@ -35,7 +36,7 @@ On ``astar-po``'s front there (no index: its members churn) a simulation of the 
 cells), each a vector pass over the front saved.
 
 Arrays (``nq`` is ``(qf, qx, qi)``): ``qf`` float: the ranges the scores were made with (``lo``
-then ``hi`` of each criterion), ``T``, the window, the entries' scores; ``qx`` (NCRIT, QCAP) the
+then ``hi`` of each criterion), ``T``, the two windows, the entries' scores; ``qx`` (NCRIT, QCAP) the
 entries' criteria; ``qi`` int: validity, first and end entry, pending count, selections answered,
 fills and range moves followed so far, the pool size from which scans fill it, then per entry its
 cell and entry order, then the pending cells.
@@ -57,8 +58,14 @@ QPEND = 16
 #: 3e-4 0.876, 1e-3 0.839, 3e-3 0.914, 1e-2 1.258; following the moves, 16 entries: 3e-4 0.877,
 #: 1e-3 0.818, 3e-3 0.866.
 WINDOW = 1e-3
-#: ``qf`` slots: the ranges the scores were made with (8), ``T``, the window, the entries' scores.
-QLO, QHI, QT, QWIN, QSC = 0, 4, 8, 9, 10
+#: Window of the fills from a vector pass (:func:`planner.po_flat_pool._scan_fill`). On
+#: ``astar-po``'s front on the goal map (``benchmarks/ab_kernel.py --b-options '{"window": W}'``,
+#: expansions 3-5 M, against 1e-3 when one window served both): 1e-4 1.233, 3e-4 1.124, 3e-3 0.925,
+#: 1e-2 0.924, 3e-2 0.943. The index's selections keep :data:`WINDOW` (3e-3 there: 0.866 against 0.818).
+SCAN_WINDOW = 3e-3
+#: ``qf`` slots: the ranges the scores were made with (8), ``T``, the window, the scans' window, the
+#: entries' scores.
+QLO, QHI, QT, QWIN, QSWIN, QSC = 0, 4, 8, 9, 10, 11
 QF_LEN = QSC + QCAP
 #: Pool size from which the selection's vector pass fills the queue too (:func:`planner.po_flat_pool._scan_fill`),
 #: so that a pool too churned for the index (``astar-po``'s front) is not scanned whole at every
@@ -76,12 +83,14 @@ QI_LEN = QPENDS + QPEND
 NQ_OFF, NQ_SAME, NQ_MOVED = 0, 1, 2
 
 
-def new_queue(window: float = WINDOW, scan_from: int = SCAN_FROM) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Arrays ``(qf, qx, qi)`` of an empty queue with the given window (0: never filled), filled by
-    the index's selections and, from ``scan_from`` members on, by the vector pass's; ``qx``
-    (NCRIT, QCAP) holds the entries' criteria."""
+def new_queue(window: float = WINDOW, scan_from: int = SCAN_FROM,
+              scan_window: float = SCAN_WINDOW) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Arrays ``(qf, qx, qi)`` of an empty queue, filled by the index's selections with ``window``
+    and, from ``scan_from`` members on, by the vector pass's with ``scan_window`` (a window of 0:
+    never filled; ``window`` 0 turns both off); ``qx`` (NCRIT, QCAP) holds the entries' criteria."""
     qf = np.zeros(QF_LEN)
     qf[QWIN] = max(float(window), 0.0)
+    qf[QSWIN] = max(float(scan_window), 0.0) if qf[QWIN] > 0.0 else 0.0
     qi = np.zeros(QI_LEN, np.int64)
     qi[QFROM] = max(int(scan_from), 2)
     return qf, np.zeros((NCRIT, QCAP)), qi

@@ -30,8 +30,9 @@ EAGER = ({"min_count": 2, "drift": 0.0, "per_bucket": 1, "window": 0.0},
 #: Options with no index and the queue filled by the vector pass from the smallest pools: the
 #: planner's window, one wide enough to fill (and to be narrowed past ``FILL_CAP`` members), one in between.
 SCANNED = ({"min_count": 10**9, "queue_from": 2},
-           {"min_count": 10**9, "queue_from": 2, "window": 10.0},
-           {"min_count": 10**9, "queue_from": 3, "window": 0.05})
+           {"min_count": 10**9, "queue_from": 2, "scan_window": 10.0},
+           {"min_count": 10**9, "queue_from": 3, "scan_window": 1e-3},
+           {"min_count": 2, "drift": 1e-3, "per_bucket": 2, "queue_from": 2, "scan_window": 0.05})
 
 
 def check_index(ol: FlatOpenList) -> None:
