@@ -62,7 +62,7 @@ over the inlined code, not in LLVM). So each of the rules is reached from one ca
 slice's loop leaves the pool or the front at one and enters it at one; the dominated members are
 listed before they are absorbed), and the helpers that run seldom or do much per call (the
 index's build, a bucket's growth, a column's or bucket's range rescan, the branch and bound, the
-queue's fill, the heapsort of a long list) are called, compiled without reference counting too.
+queue's fill, the sort of a long list) are called, compiled without reference counting too.
 The first ``astar-norm`` search on a cold cache then took 81.1 s instead
 of 221.8 s (``python -m benchmarks.bench_first_plan --cold``; part of it is that the tree kernel
 is no longer warmed up with it), with the same search states and ``benchmarks/ab_kernel.py``

@@ -110,14 +110,20 @@ def test_a_large_front_goes_through_the_tiles_and_keeps_the_choices() -> None:
     assert widest >= int(tiled.tl[7][1])  # the tiles answered some of the queries
 
 
-@settings(max_examples=80, deadline=None)
-@given(st.integers(0, 200), st.integers(1, 4), st.integers(0, 10**6))
-def test_lex_sort_orders_lists_of_any_length(nc: int, levels: int, seed: int) -> None:
-    """Insertion sort for short lists, heapsort for long ones: the order of the criteria rows is
-    lexicographic either way (equal rows adjacent)."""
+@settings(max_examples=120, deadline=None)
+@given(st.integers(0, 200), st.integers(1, 4), st.integers(0, 10**6), st.integers(-1, 40))
+def test_lex_sort_orders_lists_of_any_length(nc: int, levels: int, seed: int, swaps: int) -> None:
+    """Insertion sort for short lists; for long ones insertion sort while it is cheap (nearly sorted
+    lists: sorted, then ``swaps`` random pairs swapped), heapsort past that (random order:
+    ``swaps`` -1): the order of the criteria rows is lexicographic every way (equal rows adjacent)."""
     rng = np.random.default_rng(seed)
     cn = rng.integers(0, levels + 1, (max(nc, 1), NCRIT)).astype(float)
     a = rng.permutation(nc).astype(np.int64)
+    if swaps >= 0 and nc > 1:
+        a = np.array(sorted(a.tolist(), key=lambda i: tuple(cn[i])), np.int64)
+        for _ in range(swaps):
+            i, j = rng.integers(0, nc, 2)
+            a[i], a[j] = a[j], a[i]
     _lex_sort(a, nc, cn)
     assert sorted(a.tolist()) == list(range(nc))
     rows = [tuple(cn[i]) for i in a]
