@@ -287,16 +287,74 @@ def _insertion_sort(a: np.ndarray, nc: int, cn: np.ndarray, budget: int) -> bool
 
 @njit(cache=True, _nrt=False)  # called, not inlined: see "Compile time" in planner.po_flat
 def _sort_long(a: np.ndarray, nc: int, cn: np.ndarray) -> None:
-    """:func:`_lex_sort` of a long list: insertion sort while it has made at most
-    :data:`_MOVES_PER_MEMBER` moves per member (linear on a nearly sorted list), else heapsort of
-    what it left. The lists a front cell releases come nearly sorted (:func:`_front_leave`)."""
-    if _insertion_sort(a, nc, cn, _MOVES_PER_MEMBER * nc):
+    """:func:`_lex_sort` of a long list. A nearly sorted list (at most one descent in eight pairs)
+    is insertion-sorted while that makes at most :data:`_MOVES_PER_MEMBER` moves per member (the
+    lists a front cell releases on the goal map come so: :func:`_front_leave`); otherwise, with
+    room in ``a`` for a second copy, a merge sort (:func:`_merge_sort`), else heapsort."""
+    descents = 0
+    for i in range(1, nc):
+        descents += np.int64(_lex_less(cn, a[i], a[i - 1]))
+    if 8 * descents <= nc and _insertion_sort(a, nc, cn, _MOVES_PER_MEMBER * nc):
+        return
+    if 2 * nc <= a.shape[0]:
+        _merge_sort(a, nc, cn)
         return
     for root in range(nc // 2 - 1, -1, -1):
         _sift_down(a, root, nc, cn)
     for end in range(nc - 1, 0, -1):
         a[0], a[end] = a[end], a[0]
         _sift_down(a, 0, end, cn)
+
+
+#: Runs that :func:`_merge_sort` insertion-sorts before it merges.
+_RUN = 8
+
+
+@njit(cache=True, inline="always")
+def _merge_sort(a: np.ndarray, nc: int, cn: np.ndarray) -> None:
+    """Stable merge sort of ``a[:nc]`` (lexicographic) with ``a[nc:2 nc]`` as the second copy: runs
+    of :data:`_RUN` insertion-sorted, then merged bottom-up, each step of a merge a select between
+    the two heads rather than a branch."""
+    for lo in range(0, nc, _RUN):
+        hi = min(lo + _RUN, nc)
+        for i in range(lo + 1, hi):
+            z = a[i]
+            j = i - 1
+            while j >= lo and _lex_less(cn, z, a[j]):
+                a[j + 1] = a[j]
+                j -= 1
+            a[j + 1] = z
+    src = 0
+    dst = nc
+    width = _RUN
+    while width < nc:
+        for lo in range(0, nc, 2 * width):
+            mid = min(lo + width, nc)
+            hi = min(lo + 2 * width, nc)
+            i = lo
+            j = mid
+            k = lo
+            while i < mid and j < hi:
+                x = a[src + i]
+                y = a[src + j]
+                right = _lex_less(cn, y, x)  # ties to the left run: stable
+                a[dst + k] = y if right else x
+                j += np.int64(right)
+                i += 1 - np.int64(right)
+                k += 1
+            while i < mid:
+                a[dst + k] = a[src + i]
+                i += 1
+                k += 1
+            while j < hi:
+                a[dst + k] = a[src + j]
+                j += 1
+                k += 1
+        src, dst = dst, src
+        width *= 2
+    if src != 0:
+        for k in range(nc):
+            a[k] = a[src + k]
 
 
 @njit(cache=True, inline="always")

@@ -114,17 +114,21 @@ def test_a_large_front_goes_through_the_tiles_and_keeps_the_choices() -> None:
 @given(st.integers(0, 200), st.integers(1, 4), st.integers(0, 10**6), st.integers(-1, 40))
 def test_lex_sort_orders_lists_of_any_length(nc: int, levels: int, seed: int, swaps: int) -> None:
     """Insertion sort for short lists; for long ones insertion sort while it is cheap (nearly sorted
-    lists: sorted, then ``swaps`` random pairs swapped), heapsort past that (random order:
-    ``swaps`` -1): the order of the criteria rows is lexicographic every way (equal rows adjacent)."""
+    lists: sorted, then ``swaps`` random pairs swapped), else merge sort with room for a second
+    copy past the list, heapsort without (random order: ``swaps`` -1): the order of the criteria
+    rows is lexicographic every way (equal rows adjacent)."""
     rng = np.random.default_rng(seed)
     cn = rng.integers(0, levels + 1, (max(nc, 1), NCRIT)).astype(float)
-    a = rng.permutation(nc).astype(np.int64)
+    order = rng.permutation(nc).astype(np.int64)
     if swaps >= 0 and nc > 1:
-        a = np.array(sorted(a.tolist(), key=lambda i: tuple(cn[i])), np.int64)
+        order = np.array(sorted(order.tolist(), key=lambda i: tuple(cn[i])), np.int64)
         for _ in range(swaps):
             i, j = rng.integers(0, nc, 2)
-            a[i], a[j] = a[j], a[i]
+            order[i], order[j] = order[j], order[i]
+    a = np.full(2 * nc if seed % 2 else nc, -1, np.int64)  # with room for the merge sort's copy, or without
+    a[:nc] = order
     _lex_sort(a, nc, cn)
+    a = a[:nc]
     assert sorted(a.tolist()) == list(range(nc))
     rows = [tuple(cn[i]) for i in a]
     assert rows == sorted(rows)
