@@ -126,11 +126,11 @@ def flat_slice(
         gq = g[q]
         found = False
         if keep_front:  # the front's rules: each inlined once (one call site for leaving, one for
-            j = q  # entering), which halves the kernel's compile time; the selected cell leaves
-            sj = 1  # (sj and ng are set here for numba's typing only: read from d = 0 on)
-            ng = gq
-            for d in range(-1, 8):  # at d = -1, then its successors are relaxed
-                if d >= 0:
+            j = q  # entering), which halves the kernel's compile time; the successors are relaxed,
+            sj = 1  # then at d = 8 the selected cell leaves, so that the cells it releases find the
+            ng = gq  # successors on the front (sj and ng are set here for numba's typing only)
+            for d in range(9):
+                if d < 8:
                     j, ng, sj = successor(q, d, succ, goal, gq, step, state, g, parent)
                     if sj == SKIP:
                         continue
@@ -139,10 +139,13 @@ def flat_slice(
                         break
                     if sj != 1:  # new, or closed and reopened (line 15)
                         counter, m = _opened(j, counter, m, order_of, state)
-                if d < 0 or sj == 1:
+                else:
+                    j = q
+                    sj = 1
+                if sj == 1:
                     count = _front_leave(j, cn, order_of, x, pid, pord, pos, count, lohi, dirty, nxt, prv, n,
                                          tmp, ix, tl)
-                if d >= 0:
+                if d < 8:
                     _relaxed(j, q, d, ng, g, parent, cn, h, e, s_in, use_solar)
                     count = _front_enter(j, cn, order_of, x, pid, pord, pos, count, lohi, dirty, nxt, prv, n,
                                          tmp, ix, tl)
