@@ -43,7 +43,8 @@ scratch (:func:`planner.po_reference.select`):
   lists with one sentinel per cell). An entering cell is checked against the front, in one vector
   pass over a front under 256 cells and through spatial tiles of the front with bounding boxes
   (:mod:`planner.po_flat_tiles`) from 256 on; if nothing dominates it, the front cells it
-  dominates leave with their lists into its list. When a front cell leaves, only the cells of its
+  dominates leave with their lists into its list. When a front cell leaves (the selected cell
+  after its successors entered, so that its cells find them there), only the cells of its
   list are re-checked, in lexicographic order of their criteria (a cell never dominates one before
   it), against the front; none of them can dominate a front cell (it would be dominated by the
   leaving cell, so would that front cell).
