@@ -237,9 +237,10 @@ def _lex_less(cn: np.ndarray, a: int, b: int) -> bool:
     return False
 
 
-#: Lists longer than this are sorted by :func:`_sort_long` (insertion sort while it stays cheap, else heapsort).
+#: Lists longer than this are sorted by :func:`_sort_long` (insertion sort while it stays cheap, else
+#: merge sort, or heapsort without room for the merge's copy).
 _SHORT_LIST = 24
-#: Moves per member that :func:`_sort_long`'s insertion sort may make before it hands over to heapsort.
+#: Moves per member that :func:`_sort_long`'s insertion sort may make before it hands over.
 _MOVES_PER_MEMBER = 6
 
 
