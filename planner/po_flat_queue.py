@@ -250,8 +250,9 @@ def nq_fill(least: float, x: np.ndarray, pid: np.ndarray, pord: np.ndarray, lohi
             score: np.ndarray, ncand: int, slack: float, window: float, qf: np.ndarray, qx: np.ndarray,
             qi: np.ndarray) -> None:
     """Fill the queue from a selection: ``cand[:ncand]`` the pool positions of every member whose
-    exact score (``score[:ncand]``) is within ``window`` (at most the queue's) of the smallest,
-    ``least``, less ``slack`` (the selected one among them: it stays first until it leaves the pool)."""
+    exact score (``score[:ncand]``) is within ``window`` (the index's or the scans') of the
+    smallest, ``least``, less ``slack`` (the selected one among them: it stays first until it leaves
+    the pool)."""
     for c in range(NCRIT):
         qf[QLO + c] = lohi[0, c]
         qf[QHI + c] = lohi[1, c]

@@ -153,8 +153,9 @@ def test_index_on_a_large_search_changes_nothing_and_is_used() -> None:
 def test_the_scans_queue_serves_the_front_and_changes_nothing() -> None:
     """``astar-po`` on a 150x150 map whose front grows past 64 cells, with no index (the planner's
     for the front): with the vector pass filling the queue of next choices from 64 members, the
-    queue answers a share of the selections past that size (about a quarter of the 715 k expansions
-    of ``astar-po`` here: small fronts narrow its window), and the search is the one without it (which the
+    queue answers a share of the selections past that size (219 k of ``astar-po``'s 715 k
+    expansions here, 227 k of ``astar-norm``'s 727 k), and the
+    search is the one without it (which the
     tests above tie to the scratch kernel), expansion for expansion; the same for ``astar-norm``."""
     problem = prepare(random_scenario(150, 150, 41, 0.2, sun=None), corner_cutting=False)
     args = kernel_inputs(problem)
@@ -164,7 +165,7 @@ def test_the_scans_queue_serves_the_front_and_changes_nothing() -> None:
         a, b = queued.run_to_end(), plain.run_to_end()
         assert a[1] == b[1] and np.array_equal(a[0], b[0])
         qi = queued.ix[9]
-        assert qi[QHITS] > 0.1 * a[1] and qi[QFILLS] > 100, (int(qi[QHITS]), int(qi[QFILLS]), a[1])
+        assert qi[QHITS] > 0.2 * a[1] and qi[QFILLS] > 100, (int(qi[QHITS]), int(qi[QFILLS]), a[1])
         assert plain.ix[9][QHITS] == plain.ix[9][QFILLS] == 0
 
 
