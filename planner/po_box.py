@@ -41,8 +41,14 @@ too: they allow fused multiply-adds, which round monotonically, and no re-associ
 Cost per expansion, ``m`` open cells: the selection's vector passes over ``m`` (as ``astar-norm``'s
 without its index), four branch-free dominance tests per entering cell against the holders
 (whose criteria are kept beside ``H``: ``hc[c, c]`` is ``H_c``), a pass per check, and a scan of
-``U`` per leaving cell. Measured on ``mars`` (counting copies of this kernel): 0.34 checks per
-expansion at sun azimuth 70 and 0.20 at 250, 0.06 and 0.03 descending scans, ``U`` under 10 cells;
+``U`` per leaving cell. The pool keeps its minima only (``maxima=False`` in
+:func:`planner.po_flat_pool._pool_add`): the maxima are ``H``, so no column is rescanned when its
+last member at the pool's maximum leaves; and a cell that alone attains a criterion's minimum is
+on the front without a pass (:func:`_dominator`). Measured on ``mars`` (counting copies of this
+kernel): 0.35 checks per expansion at sun azimuth 70 and 0.20 at 250 (0.04 of them answered so),
+0.06 and 0.03 descending scans, ``U`` under 10 cells; the two changes above took ``astar-po``
+from 1.46-1.48 to 1.37-1.38 times ``astar-norm``'s time at 70 and from 1.34 to 1.28-1.29 at 250
+(medians of 300 alternating pairs, a scratch script);
 ``astar-po`` takes 0.86 and 0.74 of the front kernel's time (``python -m benchmarks.bench_astar_po``,
 "front"), 0.40-0.90 on mars-like maps of 150-500 cells a side (``python -m benchmarks.bench_box``).
 The front kernel keeps only the front, so it scans fewer members when the open list is long: on
@@ -115,12 +121,16 @@ def _dominates(b0: float, b1: float, b2: float, b3: float, a0: float, a1: float,
 
 
 @njit(cache=True, _nrt=False)  # called, not inlined: see "Compile time" in planner.po_flat
-def _dominator(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, uc: np.ndarray,
-               nu: int) -> int:
-    """A pool cell that dominates cell ``v`` (-1 if none): a cell of ``U`` if one does (dominated
-    itself, it is not chosen while it stays so, and witnesses long), else the first in one vector
-    pass."""
+def _dominator(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, lohi: np.ndarray,
+               dirty: np.ndarray, uc: np.ndarray, nu: int) -> int:
+    """A pool cell that dominates pool cell ``v`` (-1 if none): none if ``v`` alone attains a
+    criterion's minimum (the pool's counts say so without a pass), else a cell of ``U`` if one does
+    (dominated itself, it is not chosen while it stays so, and witnesses long), else the first in
+    one vector pass."""
     a0, a1, a2, a3 = cn[v, 0], cn[v, 1], cn[v, 2], cn[v, 3]
+    for c in range(NCRIT):
+        if not dirty[c] and lohi[2, c] == 1.0 and cn[v, c] == lohi[0, c]:
+            return -1
     for k in range(nu):
         z = uc[k]
         if _dominates(cn[z, 0], cn[z, 1], cn[z, 2], cn[z, 3], a0, a1, a2, a3):
@@ -161,8 +171,9 @@ def _first_at(x: np.ndarray, c: int, start: int, count: int, value: float) -> in
 
 
 @njit(cache=True, _nrt=False)
-def _rescan(c: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, hc: np.ndarray,
-            hold: np.ndarray, uc: np.ndarray, uw: np.ndarray, upos: np.ndarray, nu: int) -> int:
+def _rescan(c: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, lohi: np.ndarray,
+            dirty: np.ndarray, hc: np.ndarray, hold: np.ndarray, uc: np.ndarray, uw: np.ndarray, upos: np.ndarray,
+            nu: int) -> int:
     """``H_c`` found again: the open cells in descending ``x_c``, each checked until one is on the
     front; the dominated ones tried are listed in ``U``. Returns ``U``'s size."""
     bound = np.inf
@@ -174,7 +185,7 @@ def _rescan(c: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, 
         i = _first_at(x, c, 0, count, top)
         while i < count:
             v = pid[i]
-            w = _dominator(v, cn, x, pid, count, uc, nu)
+            w = _dominator(v, cn, x, pid, count, lohi, dirty, uc, nu)
             if w < 0:
                 for k in range(NCRIT):
                     hc[c, k] = cn[v, k]
@@ -186,9 +197,9 @@ def _rescan(c: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, 
 
 
 @njit(cache=True, inline="always")
-def _box_leave(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, hc: np.ndarray,
-               hold: np.ndarray, stale: np.ndarray, uc: np.ndarray, uw: np.ndarray, upos: np.ndarray,
-               nu: int) -> int:
+def _box_leave(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, lohi: np.ndarray,
+               dirty: np.ndarray, hc: np.ndarray, hold: np.ndarray, stale: np.ndarray, uc: np.ndarray,
+               uw: np.ndarray, upos: np.ndarray, nu: int) -> int:
     """Cell ``v`` has left the pool: its criteria's maxima go stale if it held them, the cells it
     witnessed are checked again. Returns ``U``'s size."""
     if upos[v] >= 0:
@@ -199,7 +210,7 @@ def _box_leave(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: in
             k += 1
             continue
         y = uc[k]
-        w = _dominator(y, cn, x, pid, count, uc, nu)
+        w = _dominator(y, cn, x, pid, count, lohi, dirty, uc, nu)
         if w >= 0:
             uw[k] = w
             k += 1
@@ -213,9 +224,9 @@ def _box_leave(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: in
 
 
 @njit(cache=True, inline="always")
-def _box_enter(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, hc: np.ndarray,
-               hold: np.ndarray, stale: np.ndarray, uc: np.ndarray, uw: np.ndarray, upos: np.ndarray,
-               nu: int) -> int:
+def _box_enter(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, lohi: np.ndarray,
+               dirty: np.ndarray, hc: np.ndarray, hold: np.ndarray, stale: np.ndarray, uc: np.ndarray,
+               uw: np.ndarray, upos: np.ndarray, nu: int) -> int:
     """Cell ``v`` has joined the pool: a holder it dominates leaves the front (its criterion goes
     stale); above the box, or at a stale maximum, it is checked and raises the box (or holds the
     maximum) or is listed. Returns ``U``'s size."""
@@ -227,7 +238,7 @@ def _box_enter(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: in
         above |= cn[v, c] > hc[c, c] or (stale[c] and cn[v, c] == hc[c, c])
     if not above:
         return nu
-    w = _dominator(v, cn, x, pid, count, uc, nu)
+    w = _dominator(v, cn, x, pid, count, lohi, dirty, uc, nu)
     if w >= 0:
         return _u_add(v, w, uc, uw, upos, nu)
     _raise(v, cn, hc, hold, stale)
@@ -318,7 +329,7 @@ def box_slice(
             break
         for c in range(NCRIT):
             if stale[c]:
-                nu = _rescan(c, cn, x, pid, count, hc, hold, uc, uw, upos, nu)
+                nu = _rescan(c, cn, x, pid, count, lohi, dirty, hc, hold, uc, uw, upos, nu)
                 stale[c] = False
         q = _box_select(x, xbits, pid, pord, count, lohi, dirty, fr, hc, buf, bufbits, ix)
         _prefetch_around(q, width, succ, g, state)
@@ -328,8 +339,8 @@ def box_slice(
         budget -= 1
         gq = g[q]
         found = False
-        count = _pool_remove(q, x, pid, pord, pos, count, lohi, dirty, ix)
-        nu = _box_leave(q, cn, x, pid, count, hc, hold, stale, uc, uw, upos, nu)
+        count = _pool_remove(q, x, pid, pord, pos, count, lohi, dirty, ix, False)
+        nu = _box_leave(q, cn, x, pid, count, lohi, dirty, hc, hold, stale, uc, uw, upos, nu)
         for d in range(8):  # the loop of flat_slice's astar-norm branch, with the box's two rules
             j, ng, sj = successor(q, d, succ, goal, gq, step, state, g, parent)
             if sj == SKIP:
@@ -338,13 +349,13 @@ def box_slice(
                 found = True
                 break
             if sj == 1:
-                count = _pool_remove(j, x, pid, pord, pos, count, lohi, dirty, ix)
-                nu = _box_leave(j, cn, x, pid, count, hc, hold, stale, uc, uw, upos, nu)
+                count = _pool_remove(j, x, pid, pord, pos, count, lohi, dirty, ix, False)
+                nu = _box_leave(j, cn, x, pid, count, lohi, dirty, hc, hold, stale, uc, uw, upos, nu)
             else:
                 counter, m = _opened(j, counter, m, order_of, state)
             _relaxed(j, q, d, ng, g, parent, cn, h, e, s_in, use_solar)
-            count = _pool_add(j, cn, order_of, x, pid, pord, pos, count, lohi, dirty, ix)
-            nu = _box_enter(j, cn, x, pid, count, hc, hold, stale, uc, uw, upos, nu)
+            count = _pool_add(j, cn, order_of, x, pid, pord, pos, count, lohi, dirty, ix, False)
+            nu = _box_enter(j, cn, x, pid, count, lohi, dirty, hc, hold, stale, uc, uw, upos, nu)
         if found:
             status = FOUND
             break

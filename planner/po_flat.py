@@ -248,8 +248,10 @@ class FlatSearch(SlicedSearch):
         if keep_front:
             index.setdefault("min_count", FRONT_INDEX_FROM)
         self.ix = new_index(n, **index)
-        self.tl = new_tiles(n if keep_front else 1, width if keep_front else 1, tiles_from)
         self.box_until = int(box_until) if mode == MODE_PO and box_until > 0 else 0
+        # the front's tiles: made at the box kernel's hand-over (most small searches never reach it)
+        self._tiles = (n, width, tiles_from) if keep_front else (1, 1, tiles_from)
+        self.tl = new_tiles(1, 1, tiles_from) if self.box_until else new_tiles(*self._tiles)
         if self.box_until:  # the box kernel's state; its U lives in tmp and prv until the front kernel takes them
             self.box = (np.zeros((2, NCRIT)), np.zeros((NCRIT, NCRIT)), np.full(NCRIT, start, np.int64),
                         np.zeros(NCRIT, np.bool_), self.tmp, self.prv[:n], np.full(n, -1, np.int64))
@@ -289,6 +291,7 @@ class FlatSearch(SlicedSearch):
                                          self.g.shape[0], self.ix)
             self.box_until = 0
             self.box = ()
+            self.tl = new_tiles(*self._tiles)
             budget -= int(self.ints[2]) - done
             if budget <= 0:
                 return RUNNING

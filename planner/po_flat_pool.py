@@ -309,11 +309,14 @@ def _exact_argmin(x: np.ndarray, pord: np.ndarray, count: int, lohi: np.ndarray,
 
 @njit(cache=True, inline="always")
 def _pool_add(v: int, cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pid: np.ndarray,
-              pord: np.ndarray, pos: np.ndarray, count: int, lohi: np.ndarray, dirty: np.ndarray, ix: tuple) -> int:
+              pord: np.ndarray, pos: np.ndarray, count: int, lohi: np.ndarray, dirty: np.ndarray, ix: tuple,
+              maxima: bool = True) -> int:
     """Append cell ``v`` to the pool; returns the new count.
 
     ``lohi`` rows: each column's min, max, and the number of members at the min and at the max
     (a column is marked ``dirty``, to be rescanned, only when the last member at an extreme leaves).
+    ``maxima=False`` (the box kernel, whose maxima are the front's, :mod:`planner.po_box`) keeps the
+    minima only: no column goes dirty when its last member at the max leaves.
     """
     for c in range(NCRIT):
         val = cn[v, c]
@@ -324,6 +327,8 @@ def _pool_add(v: int, cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pid: 
                 lohi[2, c] = 1.0
             elif val == lohi[0, c]:
                 lohi[2, c] += 1.0
+            if not maxima:
+                continue
             if count == 0 or val > lohi[1, c]:
                 lohi[1, c] = val
                 lohi[3, c] = 1.0
@@ -339,8 +344,9 @@ def _pool_add(v: int, cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pid: 
 
 @njit(cache=True, inline="always")
 def _pool_remove(v: int, x: np.ndarray, pid: np.ndarray, pord: np.ndarray, pos: np.ndarray,
-                 count: int, lohi: np.ndarray, dirty: np.ndarray, ix: tuple) -> int:
-    """Remove cell ``v`` from the pool (the last member fills its place); returns the new count."""
+                 count: int, lohi: np.ndarray, dirty: np.ndarray, ix: tuple, maxima: bool = True) -> int:
+    """Remove cell ``v`` from the pool (the last member fills its place); returns the new count
+    (``maxima``: see :func:`_pool_add`)."""
     p = pos[v]
     ix_remove(p, ix)
     for c in range(NCRIT):
@@ -350,7 +356,7 @@ def _pool_remove(v: int, x: np.ndarray, pid: np.ndarray, pord: np.ndarray, pos: 
                 lohi[2, c] -= 1.0
                 if lohi[2, c] == 0.0:
                     dirty[c] = True
-            if val == lohi[1, c]:
+            if maxima and val == lohi[1, c]:
                 lohi[3, c] -= 1.0
                 if lohi[3, c] == 0.0:
                     dirty[c] = True
