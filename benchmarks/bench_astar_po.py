@@ -7,16 +7,21 @@ Search time only (tables built once, JIT warmed), best of N alternating runs, at
 before the box kernel), the tree kernel (``kernel="tree"``), the original kernel (plain scans,
 ``planner.astar_po.reference_kernel``) and the flat kernel compiled *with* numba's reference
 counting (what ``_nrt=False`` saves).
+The headline ratio is the median of ``--pairs`` back-to-back pairs of searches
+(:func:`benchmarks.common.paired_ratios`, with the quartiles), each timed as the planner times it
+(``SearchOutput.time_s``: the kernel's state built and the search run); the best-of-``--repeat``
+times of every kernel follow (their ratio moved by 0.3 between runs on this shared machine).
 Run: ``python -m benchmarks.bench_astar_po``. Goal: ratio at most 1.2.
 """
 
 from __future__ import annotations
 
 import argparse
+import statistics
 
 from numba import njit
 
-from benchmarks.common import best_of
+from benchmarks.common import best_of, paired_ratios
 from planner.astar_po import KERNELS, MODE_NORM, MODE_PO, kernel_inputs, reference_kernel, search_norm, search_po
 from planner.plan import prepare
 from planner.po_flat import FlatSearch, flat_slice
@@ -36,10 +41,16 @@ def main() -> None:
     """Run the benchmark and print the ratios."""
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=7)
+    ap.add_argument("--pairs", type=int, default=200)
     args = ap.parse_args()
     searches = {"astar-norm": search_norm, "astar-po": search_po}
     for az in (70.0, 250.0):
         problem = prepare(load_scenario("mars", sun_azimuth_deg=az))
+        ratios = paired_ratios(lambda p=problem: search_norm(p).time_s, lambda p=problem: search_po(p).time_s,
+                               args.pairs)
+        q1, med, q3 = statistics.quantiles(ratios, n=4)
+        print(f"mars az {az:5.1f}: astar-po / astar-norm = {med:.3f} (median of {len(ratios)} pairs; quartiles "
+              f"{q1:.3f}-{q3:.3f})  (goal <= 1.2)")
         t: dict[tuple[str, str], float] = {}
         for _ in range(args.repeat):  # alternate everything, keep the best of each
             for a, fn in searches.items():
@@ -60,8 +71,8 @@ def main() -> None:
             t[name, "counted"], _ = best_of(
                 lambda mode=mode, a=args_k: CountedFlatSearch(*a, mode, box_until=0).run_to_end(), args.repeat)
         flat_po, flat_norm = t["astar-po", "flat"], t["astar-norm", "flat"]
-        print(f"mars az {az:5.1f}: astar-norm {flat_norm * 1e3:7.2f} ms, astar-po {flat_po * 1e3:7.2f} ms "
-              f"(flat kernel, the planner's), ratio po/norm = {flat_po / flat_norm:.2f}  (goal <= 1.2)")
+        print(f"  best of {args.repeat}: astar-norm {flat_norm * 1e3:7.2f} ms, astar-po {flat_po * 1e3:7.2f} ms "
+              f"(flat kernel, the planner's), ratio po/norm = {flat_po / flat_norm:.2f}")
         for kernel in ("front", "tree", "reference", "counted"):
             tn, tp = t["astar-norm", kernel], t["astar-po", kernel]
             print(f"  {kernel:9s} kernel: astar-norm {tn * 1e3:7.2f} ms, astar-po {tp * 1e3:7.2f} ms, po/norm "

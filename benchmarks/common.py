@@ -31,6 +31,22 @@ def best_of_alternating(fns: dict[str, Callable[[], Any]], repeat: int = 5) -> t
     return best, out
 
 
+def paired_ratios(fa: Callable[[], float], fb: Callable[[], float], pairs: int = 100) -> list[float]:
+    """``fb() / fa()`` over ``pairs`` back-to-back pairs, the order swapped every other pair (each
+    function returns its own time). A pair sees one stretch of a shared machine, so the median of
+    the ratios moves far less between runs than a ratio of best times does."""
+    out = []
+    for i in range(pairs):
+        if i % 2:
+            a = fa()
+            b = fb()
+        else:
+            b = fb()
+            a = fa()
+        out.append(b / a)
+    return out
+
+
 def rounds_in_processes(module: str, names: list[str], rounds: int) -> dict[str, list[float]]:
     """Best values of each configuration ``name``, each run alone in a fresh process
     (``python -m module --one name`` printing a JSON list), in ``rounds`` rounds that each start at
