@@ -240,7 +240,7 @@ class FlatSearch(SlicedSearch):
         self.pid = np.empty(n, np.int64)
         self.pord = np.empty(n, np.int64)
         self.lohi = np.zeros((4, NCRIT))  # min, max, members at the min, at the max
-        self.dirty = np.zeros(NCRIT, np.bool_)
+        self.dirty = np.zeros(NCRIT, np.int8)  # CLEAN, LOW_LOST or RANGE_LOST (po_flat_pool)
         self.buf = np.empty(n)
         self.tmp = np.empty(n if keep_front else 1, np.int64)
         self.bits = (self.x.view(np.int64), self.buf.view(np.int64))

@@ -50,6 +50,8 @@ _SIGN_FLIP = 0x7FFFFFFFFFFFFFFF
 #: Fast-math flags that let the scans vectorise without changing what they compute here: no NaN or
 #: inf among the criteria, and no re-association (each term keeps its ``(x - lo) * r`` form).
 _SAFE_FAST = {"nnan", "ninf", "nsz", "contract"}
+#: ``dirty`` states of a column (:func:`_pool_add`, :func:`_pool_remove`, :func:`_refresh`).
+CLEAN, LOW_LOST, RANGE_LOST = 0, 1, 2
 
 
 @njit(cache=True, inline="always")
@@ -139,12 +141,12 @@ def _refresh(xbits: np.ndarray, count: int, lohi: np.ndarray, dirty: np.ndarray,
     criterion from its extreme buckets while the index is valid)."""
     ixi = ix[4]
     for c in range(NCRIT):
-        if dirty[c]:
+        if dirty[c] != CLEAN:
             if ixi[VALID] != 0 and c == ixi[CRIT]:
                 ix_range(c, lohi, ix)
             else:
                 _column_range(xbits, c, count, lohi)
-            dirty[c] = False
+            dirty[c] = CLEAN
 
 
 @njit(cache=True, inline="always")
@@ -313,22 +315,29 @@ def _pool_add(v: int, cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pid: 
               maxima: bool = True) -> int:
     """Append cell ``v`` to the pool; returns the new count.
 
-    ``lohi`` rows: each column's min, max, and the number of members at the min and at the max
-    (a column is marked ``dirty``, to be rescanned, only when the last member at an extreme leaves).
-    ``maxima=False`` (the box kernel, whose maxima are the front's, :mod:`planner.po_box`) keeps the
-    minima only: no column goes dirty when its last member at the max leaves.
+    ``lohi`` rows: each column's min, max, and the number of members at the min and at the max.
+    ``dirty[c]``: :data:`CLEAN`; :data:`LOW_LOST` when the last member at the min has left (every
+    member is then above ``lohi[0, c]``, so a cell entering at or below it is the only one at the
+    new min, and the column is clean again; the max is still kept); :data:`RANGE_LOST` when the last
+    member at the max has left. A column not clean is rescanned before the next choice
+    (:func:`_refresh`). ``maxima=False`` (the box kernel, whose maxima are the front's,
+    :mod:`planner.po_box`) keeps the minima only.
     """
     for c in range(NCRIT):
         val = cn[v, c]
         x[c, count] = val
-        if not dirty[c]:
+        state = dirty[c]
+        if state == CLEAN:
             if count == 0 or val < lohi[0, c]:
                 lohi[0, c] = val
                 lohi[2, c] = 1.0
             elif val == lohi[0, c]:
                 lohi[2, c] += 1.0
-            if not maxima:
-                continue
+        elif state == LOW_LOST and val <= lohi[0, c]:
+            lohi[0, c] = val
+            lohi[2, c] = 1.0
+            dirty[c] = CLEAN
+        if maxima and state != RANGE_LOST:
             if count == 0 or val > lohi[1, c]:
                 lohi[1, c] = val
                 lohi[3, c] = 1.0
@@ -346,20 +355,20 @@ def _pool_add(v: int, cn: np.ndarray, order_of: np.ndarray, x: np.ndarray, pid: 
 def _pool_remove(v: int, x: np.ndarray, pid: np.ndarray, pord: np.ndarray, pos: np.ndarray,
                  count: int, lohi: np.ndarray, dirty: np.ndarray, ix: tuple, maxima: bool = True) -> int:
     """Remove cell ``v`` from the pool (the last member fills its place); returns the new count
-    (``maxima``: see :func:`_pool_add`)."""
+    (``dirty``, ``maxima``: see :func:`_pool_add`)."""
     p = pos[v]
     ix_remove(p, ix)
     for c in range(NCRIT):
-        if not dirty[c]:
+        if dirty[c] != RANGE_LOST:
             val = x[c, p]
-            if val == lohi[0, c]:
+            if val == lohi[0, c]:  # (never when LOW_LOST: every member is above it then)
                 lohi[2, c] -= 1.0
                 if lohi[2, c] == 0.0:
-                    dirty[c] = True
+                    dirty[c] = LOW_LOST
             if maxima and val == lohi[1, c]:
                 lohi[3, c] -= 1.0
                 if lohi[3, c] == 0.0:
-                    dirty[c] = True
+                    dirty[c] = RANGE_LOST
     last = count - 1
     if p != last:
         for c in range(NCRIT):

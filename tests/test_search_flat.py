@@ -38,7 +38,7 @@ from planner.po_flat_front import (
     _scan_up,
 )
 from planner.po_flat_index import new_index
-from planner.po_flat_pool import NCRIT, _pool_add, _pool_remove, _select
+from planner.po_flat_pool import CLEAN, LOW_LOST, NCRIT, _pool_add, _pool_remove, _select
 from planner.po_flat_tiles import new_tiles
 from planner.po_reference import kernel_arrays
 
@@ -60,7 +60,7 @@ class FlatOpenList:
         self.pid = np.zeros(n, np.int64)
         self.pord = np.zeros(n, np.int64)
         self.lohi = np.zeros((4, NCRIT))
-        self.dirty = np.zeros(NCRIT, np.bool_)
+        self.dirty = np.zeros(NCRIT, np.int8)
         self.buf = np.zeros(n)
         self.tmp = np.zeros(n, np.int64)
         self.count = 0
@@ -117,12 +117,16 @@ def test_flat_selection_equals_scratch(m: int, k: int, seed: int, mode: int, wid
         crit = ol.cn[cells, :k]
         front = set(cells[pareto_front(crit)].tolist())
         assert ol.pool() == (set(cells.tolist()) if mode == MODE_NORM else front)
+        members = ol.cn[sorted(ol.pool())]
+        lo, hi = members.min(axis=0), members.max(axis=0)
+        exact = np.stack([lo, hi, (members == lo).sum(axis=0), (members == hi).sum(axis=0)])
+        if mode != MODE_MATLAB:  # before the choice: a column whose min was lost keeps its max exactly
+            low_lost = ol.dirty == LOW_LOST
+            assert np.array_equal(ol.lohi[1::2, low_lost], exact[1::2, low_lost])
+            assert (members[:, low_lost] > ol.lohi[0, low_lost]).all()
         assert ol.select() == cells[select(crit, ol.order_of[cells], mode)]
         if mode != MODE_MATLAB:  # ranges not marked for recomputation are the pool's exact min and max
-            members = ol.cn[sorted(ol.pool())]
-            lo, hi = members.min(axis=0), members.max(axis=0)
-            exact = np.stack([lo, hi, (members == lo).sum(axis=0), (members == hi).sum(axis=0)])
-            kept = ~ol.dirty
+            kept = ol.dirty == CLEAN
             assert np.array_equal(ol.lohi[:, kept], exact[:, kept])
             assert ol.count == 1 or kept.all()  # a selection among several refreshes them
 
