@@ -30,8 +30,7 @@ box when it exceeds ``H`` somewhere):
   on the front now and raises ``H``.
 
 ``U`` holds every dominated cell above the box (the cells are above it only by entering so, or by
-``H`` falling, and both list them), so no cell can join the front above the box unseen. A witness is
-looked for first among ``U``'s cells: dominated themselves, they are not chosen while they stay so.
+``H`` falling, and both list them), so no cell can join the front above the box unseen.
 
 The tie rule compares each tied cell with every pool member at the same sum: ``O(t m)`` for ``t``
 ties, which only coarse criteria reach (never on ``mars``: the fast path of one candidate within
@@ -122,19 +121,15 @@ def _dominates(b0: float, b1: float, b2: float, b3: float, a0: float, a1: float,
 
 @njit(cache=True, _nrt=False)  # called, not inlined: see "Compile time" in planner.po_flat
 def _dominator(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, lohi: np.ndarray,
-               dirty: np.ndarray, uc: np.ndarray, nu: int) -> int:
+               dirty: np.ndarray) -> int:
     """A pool cell that dominates pool cell ``v`` (-1 if none): none if ``v`` alone attains a
-    criterion's minimum (the pool's counts say so without a pass), else a cell of ``U`` if one does
-    (dominated itself, it is not chosen while it stays so, and witnesses long), else the first in
-    one vector pass."""
+    criterion's minimum (the pool's counts say so without a pass), else the first in one vector
+    pass. (Trying ``U``'s cells first, dominated themselves and so not chosen while they stay so,
+    measured slower: lockstep on ``mars`` without that scan read 0.967 / 0.984 at 70 / 250 deg.)"""
     a0, a1, a2, a3 = cn[v, 0], cn[v, 1], cn[v, 2], cn[v, 3]
     for c in range(NCRIT):
         if not dirty[c] and lohi[2, c] == 1.0 and cn[v, c] == lohi[0, c]:
             return -1
-    for k in range(nu):
-        z = uc[k]
-        if _dominates(cn[z, 0], cn[z, 1], cn[z, 2], cn[z, 3], a0, a1, a2, a3):
-            return z
     w = _scan_up(x, count, a0, a1, a2, a3)
     return pid[w] if w >= 0 else -1
 
@@ -185,7 +180,7 @@ def _rescan(c: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, 
         i = _first_at(x, c, 0, count, top)
         while i < count:
             v = pid[i]
-            w = _dominator(v, cn, x, pid, count, lohi, dirty, uc, nu)
+            w = _dominator(v, cn, x, pid, count, lohi, dirty)
             if w < 0:
                 for k in range(NCRIT):
                     hc[c, k] = cn[v, k]
@@ -210,7 +205,7 @@ def _box_leave(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: in
             k += 1
             continue
         y = uc[k]
-        w = _dominator(y, cn, x, pid, count, lohi, dirty, uc, nu)
+        w = _dominator(y, cn, x, pid, count, lohi, dirty)
         if w >= 0:
             uw[k] = w
             k += 1
@@ -238,7 +233,7 @@ def _box_enter(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: in
         above |= cn[v, c] > hc[c, c] or (stale[c] and cn[v, c] == hc[c, c])
     if not above:
         return nu
-    w = _dominator(v, cn, x, pid, count, lohi, dirty, uc, nu)
+    w = _dominator(v, cn, x, pid, count, lohi, dirty)
     if w >= 0:
         return _u_add(v, w, uc, uw, upos, nu)
     _raise(v, cn, hc, hold, stale)
