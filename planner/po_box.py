@@ -45,11 +45,15 @@ without its index), four branch-free dominance tests per entering cell against t
 last member at the pool's maximum leaves; and a cell that alone attains a criterion's minimum is
 on the front without a pass (:func:`_dominator`). Measured on ``mars`` (counting copies of this
 kernel): 0.35 checks per expansion at sun azimuth 70 and 0.20 at 250 (0.04 of them answered so),
-0.06 and 0.03 descending scans, ``U`` under 10 cells; the two changes above took ``astar-po``
-from 1.46-1.48 to 1.37-1.38 times ``astar-norm``'s time at 70 and from 1.34 to 1.28-1.29 at 250
-(medians of 300 alternating pairs, a scratch script);
-``astar-po`` takes 0.86 and 0.74 of the front kernel's time (``python -m benchmarks.bench_astar_po``,
-"front"), 0.40-0.90 on mars-like maps of 150-500 cells a side (``python -m benchmarks.bench_box``).
+0.06 and 0.03 descending scans, ``U`` under 10 cells; the minima-only pool, the column clean
+again below its lost minimum (``LOW_LOST`` in :mod:`planner.po_flat_pool`), that shortcut and the
+plain pass of :func:`_dominator` together took ``astar-po`` to 0.91 of its time at both angles
+(lockstep against the kernel before, medians of 300 alternating pairs, a scratch script), and
+``python -m benchmarks.bench_astar_po`` to 1.29-1.30 times ``astar-norm``'s time at 70 and
+1.21-1.22 at 250 (it was 1.38-1.39 and 1.25-1.27);
+``astar-po`` takes 0.71-0.72 and 0.70-0.84 of the front kernel's time (0.86 and 0.74 before those
+changes; ``python -m benchmarks.bench_astar_po``, "front"), 0.40-0.90 on mars-like maps of
+150-500 cells a side (``python -m benchmarks.bench_box``).
 The front kernel keeps only the front, so it scans fewer members when the open list is long: on
 the 1000x1000 goal map of ``benchmarks/bench_scale.py`` (2,000 open cells after 2 M expansions,
 half of them on the front, ``U`` near 100) the box kernel alone, never handing over, took 1.22x
