@@ -15,12 +15,13 @@ on ``mars``) are passed over whole: the tiles hold the front from :data:`TILES_F
 active tile's box, and later in the goal map's search the front spreads over some 400 tiles of
 16x16 cells (at 20 M expansions) for one tile opened per query (0.97, with 4.6 members, a counting
 copy of this module). Against 16x16, ``benchmarks/ab_kernel.py --rule astar-po`` read 1.022 over
-expansions 3-6 M, 0.896 over 20-22 M and 0.861 over 60-62 M, and the whole goal search
-(``bench_scale --goals-only``) 9.88x ``astar``'s cost per expansion against 11.07x; 64x64 tiles
-read 0.964 of 32x32's over 60-62 M and 9.65x for the whole search, but 1.35 and 1.11 of
-32x32's on the mars-like 1000x1000 map (expansions 2-4 M and 4.5-6.5 M), where 32x32 read
-0.944 of 16x16's. (Tiles made wider mid-search, 16 to 32 to 64 or 128 as the active ones passed
-200 or 100, read 10.38x and 10.64x: not kept.) The functions that keep and query the tiles are compiled as calls, not
+expansions 3-6 M, 0.896 over 20-22 M, 0.861 over 60-62 M and 0.973 over 120-122 M (the search
+ends at 211.6 M); the whole goal search (``bench_scale --goals-only``, one run each, spread by
+the machine) read 9.88x and 11.17x ``astar``'s cost per expansion. 64x64 tiles read 0.964 of
+32x32's over 60-62 M (9.65x for the whole search), but 1.35 and 1.11 of 32x32's on the
+mars-like 1000x1000 map (expansions 2-4 M and 4.5-6.5 M), where 32x32 read 0.944 of 16x16's.
+(Tiles made wider mid-search, 16 to 32 to 64 or 128 as the active ones passed 200 or 100, read
+10.38x and 10.64x: not kept.) The functions that keep and query the tiles are compiled as calls, not
 inlined into the kernel: inlined (twice, at both of its front removals) they made the small
 searches on ``mars`` slower even where the tiles never fill.
 
