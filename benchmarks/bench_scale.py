@@ -25,8 +25,8 @@ in the same run, never absolute times):
   ``astar`` run is printed too);
 * growth of total time with cells no worse than growth of expansions (exponent difference at most
   0.1, the noise of a shared machine);
-* ``astar-po`` / ``astar-norm`` at most 1.2 on ``mars`` at sun azimuth 70 and 250 deg (best of 5,
-  as ``benchmarks/bench_astar_po.py``).
+* ``astar-po`` / ``astar-norm`` at most 1.2 on ``mars`` at sun azimuth 70 and 250 deg (the median
+  of ``--pairs`` back-to-back pairs of ``plan`` calls, as ``benchmarks/bench_astar_po.py`` reads it).
 
 Also on the goal map: the time per expansion of ``astar-norm`` / ``astar-po`` over their first
 ``--goal-expansions`` expansions (open list still small), against ``astar``'s.
@@ -40,11 +40,13 @@ from __future__ import annotations
 import argparse
 import functools
 import math
+import statistics
 import time
 from pathlib import Path
 
 import numpy as np
 
+from benchmarks.common import paired_ratios
 from planner.astar_po import MODE_NORM, MODE_PO, FlatSearch, kernel_inputs
 from planner.errors import FrontTooLarge, SearchStopped
 from planner.plan import plan, prepare
@@ -154,7 +156,7 @@ def main() -> None:
                     choices=["astar-norm", "astar-po"], help="the paper's rules timed on the goal map")
     ap.add_argument("--goal-expansions", type=int, default=100_000,
                     help="also time the first N expansions of astar-norm / astar-po on the goal map")
-    ap.add_argument("--repeat", type=int, default=5, help="best of N for the mars po/norm ratio")
+    ap.add_argument("--pairs", type=int, default=100, help="back-to-back pairs for the mars po/norm ratio (median)")
     args = ap.parse_args()
     sizes = [] if args.goals_only else sorted(set(args.sizes + ([2000] if args.big else [])))
     _pin_mmap_threshold()
@@ -219,15 +221,14 @@ def main() -> None:
               f"{per / base:.2f}x astar's")
     for a, ok in growth_ok.items():
         print(f"  growth of time no worse than growth of expansions, {a:>11}: {'met' if ok else 'NOT met'}")
-    for az in (70.0, 250.0):
+    for az in (70.0, 250.0):  # the median of back-to-back pairs, as benchmarks/bench_astar_po.py reads it
         problem = prepare(load_scenario("mars", sun_azimuth_deg=az))
-        t = {}
-        for a in ("astar-norm", "astar-po"):
-            plan(problem, a)
-            t[a] = min(plan(problem, a).time_s for _ in range(args.repeat))
-        ratio = t["astar-po"] / t["astar-norm"]
-        print(f"  mars az {az:5.1f}: astar-po / astar-norm = {ratio:.2f}  -> {'met' if ratio <= 1.2 else 'NOT met'}"
-              " (<= 1.2)")
+        plan(problem, "astar-norm")
+        plan(problem, "astar-po")
+        ratio = statistics.median(paired_ratios(lambda p=problem: plan(p, "astar-norm").time_s,
+                                                lambda p=problem: plan(p, "astar-po").time_s, args.pairs))
+        print(f"  mars az {az:5.1f}: astar-po / astar-norm = {ratio:.3f} (median of {args.pairs} pairs)  -> "
+              f"{'met' if ratio <= 1.2 else 'NOT met'} (<= 1.2)")
 
 
 def interleaved(problem, mode: int, time_limit_s: float | None, slice_s: float = 1.0) -> dict:  # noqa: ANN001
