@@ -43,6 +43,7 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--pairs", type=int, default=200)
     args = ap.parse_args()
+    args.pairs = max(args.pairs, 2)  # (quartiles need two)
     searches = {"astar-norm": search_norm, "astar-po": search_po}
     for az in (70.0, 250.0):
         problem = prepare(load_scenario("mars", sun_azimuth_deg=az))

@@ -21,9 +21,9 @@ the machine) read 9.88x and 11.17x ``astar``'s cost per expansion. 64x64 tiles r
 32x32's over 60-62 M (9.65x for the whole search), but 1.35 and 1.11 of 32x32's on the
 mars-like 1000x1000 map (expansions 2-4 M and 4.5-6.5 M), where 32x32 read 0.944 of 16x16's.
 (Tiles made wider mid-search, 16 to 32 to 64 or 128 as the active ones passed 200 or 100, read
-10.38x and 10.64x: not kept.) The functions that keep and query the tiles are compiled as calls, not
-inlined into the kernel: inlined (twice, at both of its front removals) they made the small
-searches on ``mars`` slower even where the tiles never fill.
+10.38x and 10.64x, no better than fixed 32x32: not kept.) The functions that keep and query the
+tiles are compiled as calls, not inlined into the kernel: inlined (twice, at both of its front
+removals) they made the small searches on ``mars`` slower even where the tiles never fill.
 
 Which cells answer does not depend on the tiles (any partition of the cells gives the same sets),
 so the tiles change no choice of the search. The grid's width is read off the successor table
