@@ -39,8 +39,12 @@ too: they allow fused multiply-adds, which round monotonically, and no re-associ
 
 Cost per expansion, ``m`` open cells: the selection's vector passes over ``m`` (as ``astar-norm``'s
 without its index), four branch-free dominance tests per entering cell against the holders
-(whose criteria are kept beside ``H``: ``hc[c, c]`` is ``H_c``), a pass per check, and a scan of
-``U`` per leaving cell. The pool keeps its minima only (``maxima=False`` in
+(whose criteria are kept beside ``H``: ``hc[c, c]`` is ``H_c``), a pass per check, and the list of
+the cells a leaving cell witnessed (``U`` is one list per witness, :func:`_u_add`; it was one array
+scanned whole at every leave, and with the descending scans passing over the cells already listed
+this took ``astar-po`` on ``mars`` to 0.962 / 0.979 of its time at 70 / 250 deg, lockstep medians of
+300 alternating pairs in a scratch script; on the goal map ``U`` holds 600-1,100 cells past 5 M
+expansions). The pool keeps its minima only (``maxima=False`` in
 :func:`planner.po_flat_pool._pool_add`): the maxima are ``H``, so no column is rescanned when its
 last member at the pool's maximum leaves; and a cell that alone attains a criterion's minimum is
 on the front without a pass (:func:`_dominator`). Measured on ``mars`` (counting copies of this
@@ -69,7 +73,7 @@ from numba import njit
 
 from planner.astar import FOUND, NO_PATH, RUNNING
 from planner.bits import bits_float
-from planner.po_flat_front import _dominated_member, _lex_sort, _link_after, _scan_up
+from planner.po_flat_front import _dominated_member, _lex_sort, _link_after, _scan_up, _unlink
 from planner.po_flat_pool import (
     _INDEX_MASK,
     KEY_ROUNDING,
@@ -90,29 +94,23 @@ from planner.po_reference import AT_GOAL, SKIP, successor
 
 
 @njit(cache=True, inline="always")
-def _u_add(v: int, w: int, uc: np.ndarray, uw: np.ndarray, upos: np.ndarray, nu: int) -> int:
-    """List cell ``v`` in ``U`` with witness ``w`` (or give it that witness); returns ``U``'s size."""
-    p = upos[v]
-    if p >= 0:
-        uw[p] = w
-        return nu
-    uc[nu] = v
-    uw[nu] = w
-    upos[v] = nu
-    return nu + 1
+def _u_add(v: int, w: int, nxt: np.ndarray, prv: np.ndarray, upos: np.ndarray, nu: int, n: int) -> int:
+    """List cell ``v`` in ``U`` under witness ``w`` (moving it from another witness's list if it has
+    one); returns ``U``'s size."""
+    if upos[v] >= 0:
+        _unlink(nxt, prv, v)
+    else:
+        nu += 1
+    _link_after(nxt, prv, n + w, v)
+    upos[v] = w
+    return nu
 
 
 @njit(cache=True, inline="always")
-def _u_remove(v: int, uc: np.ndarray, uw: np.ndarray, upos: np.ndarray, nu: int) -> int:
-    p = upos[v]
-    last = nu - 1
-    if p != last:
-        y = uc[last]
-        uc[p] = y
-        uw[p] = uw[last]
-        upos[y] = p
+def _u_remove(v: int, nxt: np.ndarray, prv: np.ndarray, upos: np.ndarray, nu: int) -> int:
+    _unlink(nxt, prv, v)
     upos[v] = -1
-    return last
+    return nu - 1
 
 
 @njit(cache=True, inline="always")
@@ -171,10 +169,12 @@ def _first_at(x: np.ndarray, c: int, start: int, count: int, value: float) -> in
 
 @njit(cache=True, _nrt=False)
 def _rescan(c: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, lohi: np.ndarray,
-            dirty: np.ndarray, hc: np.ndarray, hold: np.ndarray, uc: np.ndarray, uw: np.ndarray, upos: np.ndarray,
-            nu: int) -> int:
+            dirty: np.ndarray, hc: np.ndarray, hold: np.ndarray, nxt: np.ndarray, prv: np.ndarray, upos: np.ndarray,
+            nu: int, n: int) -> int:
     """``H_c`` found again: the open cells in descending ``x_c``, each checked until one is on the
-    front; the dominated ones tried are listed in ``U``. Returns ``U``'s size."""
+    front; the dominated ones tried are listed in ``U``, and those already listed are passed over
+    unchecked (their witnesses are open: a leaving witness has its cells checked again). Returns
+    ``U``'s size."""
     bound = np.inf
     while True:
         top = _top_below(x, c, count, bound)
@@ -184,38 +184,42 @@ def _rescan(c: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, 
         i = _first_at(x, c, 0, count, top)
         while i < count:
             v = pid[i]
+            if upos[v] >= 0:  # listed in U: its witness, still open, dominates it
+                i = _first_at(x, c, i + 1, count, top)
+                continue
             w = _dominator(v, cn, x, pid, count, lohi, dirty)
             if w < 0:
                 for k in range(NCRIT):
                     hc[c, k] = cn[v, k]
                 hold[c] = v
                 return nu
-            nu = _u_add(v, w, uc, uw, upos, nu)
+            nu = _u_add(v, w, nxt, prv, upos, nu, n)
             i = _first_at(x, c, i + 1, count, top)
         bound = top
 
 
 @njit(cache=True, inline="always")
 def _box_leave(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, lohi: np.ndarray,
-               dirty: np.ndarray, hc: np.ndarray, hold: np.ndarray, stale: np.ndarray, uc: np.ndarray,
-               uw: np.ndarray, upos: np.ndarray, nu: int) -> int:
+               dirty: np.ndarray, hc: np.ndarray, hold: np.ndarray, stale: np.ndarray, nxt: np.ndarray,
+               prv: np.ndarray, upos: np.ndarray, nu: int, n: int) -> int:
     """Cell ``v`` has left the pool: its criteria's maxima go stale if it held them, the cells it
-    witnessed are checked again. Returns ``U``'s size."""
+    witnessed (its list) are checked again. Returns ``U``'s size."""
     if upos[v] >= 0:
-        nu = _u_remove(v, uc, uw, upos, nu)
-    k = 0
-    while k < nu:
-        if uw[k] != v:
-            k += 1
-            continue
-        y = uc[k]
+        nu = _u_remove(v, nxt, prv, upos, nu)
+    head = n + v
+    y = nxt[head]
+    nxt[head] = head
+    prv[head] = head
+    while y != head:
+        after = nxt[y]
+        upos[y] = -1  # off v's list (emptied above)
+        nu -= 1
         w = _dominator(y, cn, x, pid, count, lohi, dirty)
         if w >= 0:
-            uw[k] = w
-            k += 1
-        else:  # on the front now (k then holds the last listed cell)
-            nu = _u_remove(y, uc, uw, upos, nu)
+            nu = _u_add(y, w, nxt, prv, upos, nu, n)
+        else:  # on the front now
             _raise(y, cn, hc, hold, stale)
+        y = after
     for c in range(NCRIT):
         if hold[c] == v:
             stale[c] = True
@@ -224,11 +228,13 @@ def _box_leave(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: in
 
 @njit(cache=True, inline="always")
 def _box_enter(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, lohi: np.ndarray,
-               dirty: np.ndarray, hc: np.ndarray, hold: np.ndarray, stale: np.ndarray, uc: np.ndarray,
-               uw: np.ndarray, upos: np.ndarray, nu: int) -> int:
+               dirty: np.ndarray, hc: np.ndarray, hold: np.ndarray, stale: np.ndarray, nxt: np.ndarray,
+               prv: np.ndarray, upos: np.ndarray, nu: int, n: int) -> int:
     """Cell ``v`` has joined the pool: a holder it dominates leaves the front (its criterion goes
     stale); above the box, or at a stale maximum, it is checked and raises the box (or holds the
     maximum) or is listed. Returns ``U``'s size."""
+    nxt[n + v] = n + v  # its list of witnessed cells, empty: it has just (re)entered
+    prv[n + v] = n + v
     a0, a1, a2, a3 = cn[v, 0], cn[v, 1], cn[v, 2], cn[v, 3]
     for c in range(NCRIT):  # the holders' criteria are kept beside H: no lookup of the holder
         stale[c] |= _dominates(a0, a1, a2, a3, hc[c, 0], hc[c, 1], hc[c, 2], hc[c, 3])
@@ -239,7 +245,7 @@ def _box_enter(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: in
         return nu
     w = _dominator(v, cn, x, pid, count, lohi, dirty)
     if w >= 0:
-        return _u_add(v, w, uc, uw, upos, nu)
+        return _u_add(v, w, nxt, prv, upos, nu, n)
     _raise(v, cn, hc, hold, stale)
     return nu
 
@@ -308,14 +314,16 @@ def box_slice(
     use_solar: bool, goal: int, width: int, g: np.ndarray, parent: np.ndarray, state: np.ndarray,
     order_of: np.ndarray, cn: np.ndarray, pos: np.ndarray, x: np.ndarray, pid: np.ndarray, pord: np.ndarray,
     lohi: np.ndarray, dirty: np.ndarray, fr: np.ndarray, hc: np.ndarray, hold: np.ndarray, stale: np.ndarray,
-    uc: np.ndarray, uw: np.ndarray, upos: np.ndarray, buf: np.ndarray, xbits: np.ndarray, bufbits: np.ndarray,
+    nxt: np.ndarray, prv: np.ndarray, upos: np.ndarray, buf: np.ndarray, xbits: np.ndarray, bufbits: np.ndarray,
     ints: np.ndarray, ix: tuple, open_limit: int, budget: int,
 ) -> int:
     """At most ``budget`` expansions of Alg. 1 with the ``astar-po`` rule, and none once more than
     ``open_limit`` cells are open (then ``RUNNING``: the caller goes on with the front kernel,
     :func:`open_to_front`); returns a status. ``ints = [open count, entry counter, expansions,
-    pool count, U's size]``; ``uc``, ``uw``, ``upos``: ``U``'s cells, their witnesses, each cell's
-    place in ``U`` (-1 when not listed)."""
+    pool count, U's size]``; ``nxt``, ``prv``: ``U``'s lists, circular and doubly linked, one per
+    witness with its sentinel at ``n + witness`` (the front kernel's lists, which it remakes at
+    the hand-over); ``upos``: each cell's witness (-1 when not listed)."""
+    n = succ.shape[0]
     m = ints[0]
     counter = ints[1]
     expansions = ints[2]
@@ -328,7 +336,7 @@ def box_slice(
             break
         for c in range(NCRIT):
             if stale[c]:
-                nu = _rescan(c, cn, x, pid, count, lohi, dirty, hc, hold, uc, uw, upos, nu)
+                nu = _rescan(c, cn, x, pid, count, lohi, dirty, hc, hold, nxt, prv, upos, nu, n)
                 stale[c] = False
         q = _box_select(x, xbits, pid, pord, count, lohi, dirty, fr, hc, buf, bufbits, ix)
         _prefetch_around(q, width, succ, g, state)
@@ -339,7 +347,7 @@ def box_slice(
         gq = g[q]
         found = False
         count = _pool_remove(q, x, pid, pord, pos, count, lohi, dirty, ix, False)
-        nu = _box_leave(q, cn, x, pid, count, lohi, dirty, hc, hold, stale, uc, uw, upos, nu)
+        nu = _box_leave(q, cn, x, pid, count, lohi, dirty, hc, hold, stale, nxt, prv, upos, nu, n)
         for d in range(8):  # the loop of flat_slice's astar-norm branch, with the box's two rules
             j, ng, sj = successor(q, d, succ, goal, gq, step, state, g, parent)
             if sj == SKIP:
@@ -349,12 +357,12 @@ def box_slice(
                 break
             if sj == 1:
                 count = _pool_remove(j, x, pid, pord, pos, count, lohi, dirty, ix, False)
-                nu = _box_leave(j, cn, x, pid, count, lohi, dirty, hc, hold, stale, uc, uw, upos, nu)
+                nu = _box_leave(j, cn, x, pid, count, lohi, dirty, hc, hold, stale, nxt, prv, upos, nu, n)
             else:
                 counter, m = _opened(j, counter, m, order_of, state)
             _relaxed(j, q, d, ng, g, parent, cn, h, e, s_in, use_solar)
             count = _pool_add(j, cn, order_of, x, pid, pord, pos, count, lohi, dirty, ix, False)
-            nu = _box_enter(j, cn, x, pid, count, lohi, dirty, hc, hold, stale, uc, uw, upos, nu)
+            nu = _box_enter(j, cn, x, pid, count, lohi, dirty, hc, hold, stale, nxt, prv, upos, nu, n)
         if found:
             status = FOUND
             break

@@ -69,8 +69,8 @@ of 221.8 s (``python -m benchmarks.bench_first_plan --cold``; part of it is that
 is no longer warmed up with it), with the same search states and ``benchmarks/ab_kernel.py``
 within its run-to-run spread of the inlined version.
 Memory: about 150 bytes per grid cell (56 of them the index's), 12 more for ``astar-po``'s tiles,
-allocated lazily (``np.empty``), and 8 for the box kernel's places in its list ``U`` (set at the
-start: the list itself lives in the front's arrays until the hand-over).
+allocated lazily (``np.empty``), and 8 for the box kernel's witness of each cell in its list ``U``
+(set at the start: the lists themselves live in the front's arrays until the hand-over).
 """
 
 from __future__ import annotations
@@ -252,9 +252,9 @@ class FlatSearch(SlicedSearch):
         # the front's tiles: made at the box kernel's hand-over (most small searches never reach it)
         self._tiles = (n, width, tiles_from) if keep_front else (1, 1, tiles_from)
         self.tl = new_tiles(1, 1, tiles_from) if self.box_until else new_tiles(*self._tiles)
-        if self.box_until:  # the box kernel's state; its U lives in tmp and prv until the front kernel takes them
+        if self.box_until:  # the box kernel's state; its U's lists live in nxt and prv until the front kernel's
             self.box = (np.zeros((2, NCRIT)), np.zeros((NCRIT, NCRIT)), np.full(NCRIT, start, np.int64),
-                        np.zeros(NCRIT, np.bool_), self.tmp, self.prv[:n], np.full(n, -1, np.int64))
+                        np.zeros(NCRIT, np.bool_), np.full(n, -1, np.int64))
         self.status = RUNNING
         if self.start == self.goal:
             self.status = FOUND
@@ -280,10 +280,11 @@ class FlatSearch(SlicedSearch):
     def _slice(self, budget: int) -> int:
         if self.box_until:
             done = int(self.ints[2])
-            fr, hc, hold, stale, uc, uw, upos = self.box
+            fr, hc, hold, stale, upos = self.box
             status = box_slice(*self.static[:7], self.static[8], self.g, self.parent, self.state, self.order_of,
                                self.cn, self.pos, self.x, self.pid, self.pord, self.lohi, self.dirty, fr, hc, hold,
-                               stale, uc, uw, upos, self.buf, *self.bits, self.ints, self.ix, self.box_until, budget)
+                               stale, self.nxt, self.prv, upos, self.buf, *self.bits, self.ints, self.ix,
+                               self.box_until, budget)
             if status != RUNNING or self.ints[0] <= self.box_until:
                 return status
             self.ints[3] = open_to_front(self.cn, self.order_of, self.x, self.pid, self.pord, self.pos,

@@ -91,7 +91,7 @@ def test_the_planner_runs_astar_po_on_the_box_kernel_and_astar_norm_never() -> N
     problem = prepare(random_scenario(30, 30, 1, 0.2), corner_cutting=False)
     args = kernel_inputs(problem)
     run = FlatSearch(*args, MODE_PO)
-    assert run.box_until == BOX_UNTIL and len(run.box) == 7
+    assert run.box_until == BOX_UNTIL and len(run.box) == 5
     path, expansions = run.run_to_end()
     assert run.box_until == BOX_UNTIL  # no hand-over
     front = FlatSearch(*args, MODE_PO, box_until=0)
