@@ -35,10 +35,8 @@ import ctypes, sys
 from benchmarks.bench_scale import goal_search
 from planner.astar import RUNNING
 from planner.po_flat import flat_slice
-run = goal_search(sys.argv[1])
-# Untimed to --start first: astar-po runs the box kernel until its open list reaches BOX_UNTIL
-# cells, so the front kernel is compiled (or loaded) only once the search has handed over.
-run.advance(max(int(sys.argv[2]), 1000))
+run = goal_search(sys.argv[1], box_until=0)  # astar-po on the front kernel (flat_slice), not the box kernel
+run.advance(max(int(sys.argv[2]), 1000))  # untimed to --start first
 if not flat_slice.overloads:
     sys.exit("the search has not reached the flat kernel yet: raise --start")
 cres = list(flat_slice.overloads.values())[-1]

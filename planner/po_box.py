@@ -58,12 +58,34 @@ plain pass of :func:`_dominator` together took ``astar-po`` to 0.91 of its time 
 ``astar-po`` takes 0.71-0.72 and 0.70-0.84 of the front kernel's time (0.86 and 0.74 before those
 changes; ``python -m benchmarks.bench_astar_po``, "front"), 0.40-0.90 on mars-like maps of
 150-500 cells a side (``python -m benchmarks.bench_box``).
-The front kernel keeps only the front, so it scans fewer members when the open list is long: on
-the 1000x1000 goal map of ``benchmarks/bench_scale.py`` (2,000 open cells after 2 M expansions,
-half of them on the front, ``U`` near 100) the box kernel alone, never handing over, took 1.22x
-and 2.16x the front kernel's time over expansions 1-2 M and 2-3 M (``bench_box --until 0
-1000000000`` times its first 5 M expansions so), which is why the planner
-hands over at :data:`planner.po_flat.BOX_UNTIL` open cells (:func:`open_to_front`).
+Large open lists (the 1000x1000 goal map of ``benchmarks/bench_scale.py``: 1,300-6,600 open
+cells over its first 16 M expansions, ``U`` 60-1,100 of them). Counted there with the kernel's
+passes (a scratch counting copy): cells entering above the box checked 0.002-0.14 times per
+expansion, witnessed cells re-checked 0.03-0.68, and the descending scans, which pass over the
+cells already in ``U``, 0.005-0.27 (without passing over them 0.05-25: a scan tried up to 440
+cells, most of them listed). So the checks are few, but each pass over the open list grew with it,
+as did the selection's. From :data:`planner.po_flat.BOX_TILES_FROM` open cells on:
+
+* the checks go through tiles (:mod:`planner.po_flat_tiles`) of the open cells *off* ``U``, which
+  answer every check (a dominator in ``U`` is dominated by its witness, and so on to a cell off
+  ``U``); a leaving witness's cells are checked in lexicographic order of their criteria, so that
+  those of them that could dominate a later one are placed first (:func:`_release`);
+* a descending scan takes the cell at the tiles' largest upper corner in ``x_c``, checks it, and
+  moves it to ``U`` if dominated (:func:`_rescan_tiles`);
+
+and from ``qi[QFROM]`` (512) open cells on the selection goes through the queue of next choices
+as on the front kernel (:mod:`planner.po_flat_queue`, with the ranges ``(lo, H)``): its bound
+holds for every cell inside the box, a cell of ``U`` that joins the front is noted to it, and a
+tie at its first score, or a first cell in ``U``, goes to :func:`_box_argmin` (:func:`_queue_clear`).
+Measured against the front kernel on the same search states (``python -m benchmarks.ab_kernel --a .
+--b . --b-options '{"box_until": 1000000000}' --rule astar-po``): 0.878 of its time per expansion
+over expansions 20-22 M of the goal map and 0.728 over 60-62 M; ``python -m benchmarks.bench_box
+--until 0 2048 4096 1000000000 --sizes 250 500``: the goal map's first 5 M expansions 0.73 of its
+time (1.96 with the passes, which is why the planner used to hand over to the front kernel at
+2,048 open cells, :func:`open_to_front`), the 500x500 mars-like map 0.35 (0.71-0.78). So the
+planner no longer hands over (:data:`planner.po_flat.BOX_UNTIL`). At 20 M expansions of the goal
+map the kernel's time goes to the queue's fills (27 %, a pass over the open list), the rescans of
+the pool's lost minima (13 %) and the tiles (14 %).
 """
 
 from __future__ import annotations
@@ -87,9 +109,13 @@ from planner.po_flat_pool import (
     _pool_add,
     _pool_remove,
     _prefetch_around,
+    _queue_select,
     _refresh,
     _relaxed,
+    _scan_fill,
 )
+from planner.po_flat_queue import QCELL, QEND, QFROM, QHEAD, QSC, QSWIN, QVALID, nq_note, nq_off
+from planner.po_flat_tiles import tile_add, tile_dominator, tile_remove, tiles_live
 from planner.po_reference import AT_GOAL, SKIP, successor
 
 
@@ -128,12 +154,37 @@ def _dominator(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: in
     criterion's minimum (the pool's counts say so without a pass), else the first in one vector
     pass. (Trying ``U``'s cells first, dominated themselves and so not chosen while they stay so,
     measured slower: lockstep on ``mars`` without that scan read 0.967 / 0.984 at 70 / 250 deg.)"""
-    a0, a1, a2, a3 = cn[v, 0], cn[v, 1], cn[v, 2], cn[v, 3]
+    if _alone_at_a_minimum(v, cn, lohi, dirty):
+        return -1
+    w = _scan_up(x, count, cn[v, 0], cn[v, 1], cn[v, 2], cn[v, 3])
+    return pid[w] if w >= 0 else -1
+
+
+@njit(cache=True, inline="always")
+def _alone_at_a_minimum(v: int, cn: np.ndarray, lohi: np.ndarray, dirty: np.ndarray) -> bool:
+    """Whether pool cell ``v`` alone attains a criterion's minimum (then nothing dominates it)."""
     for c in range(NCRIT):
         if not dirty[c] and lohi[2, c] == 1.0 and cn[v, c] == lohi[0, c]:
-            return -1
-    w = _scan_up(x, count, a0, a1, a2, a3)
-    return pid[w] if w >= 0 else -1
+            return True
+    return False
+
+
+@njit(cache=True, _nrt=False)
+def _tile_dominator(v: int, cn: np.ndarray, lohi: np.ndarray, dirty: np.ndarray, tl: tuple) -> int:
+    """:func:`_dominator` through the tiles of the open cells off ``U`` (see :func:`_release`)."""
+    if _alone_at_a_minimum(v, cn, lohi, dirty):
+        return -1
+    return tile_dominator(cn[v, 0], cn[v, 1], cn[v, 2], cn[v, 3], cn, tl)
+
+
+@njit(cache=True, inline="always")
+def _check(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, lohi: np.ndarray,
+           dirty: np.ndarray, live: bool, tl: tuple) -> int:
+    """A pool cell that dominates ``v`` (-1 if none), through the tiles once they are on (the calls
+    without them pass no tiles: a called function's array arguments are copied at every call)."""
+    if live:
+        return _tile_dominator(v, cn, lohi, dirty, tl)
+    return _dominator(v, cn, x, pid, count, lohi, dirty)
 
 
 @njit(cache=True, inline="always")
@@ -198,18 +249,94 @@ def _rescan(c: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, 
         bound = top
 
 
+@njit(cache=True, _nrt=False)
+def _rescan_tiles(c: int, cn: np.ndarray, hc: np.ndarray, hold: np.ndarray, nxt: np.ndarray, prv: np.ndarray,
+                  upos: np.ndarray, nu: int, n: int, lohi: np.ndarray, dirty: np.ndarray, tl: tuple) -> int:
+    """:func:`_rescan` through the tiles of the open cells off ``U`` (every front cell is one of
+    them): the cell at the largest upper corner in ``x_c``, checked; if dominated, it joins ``U``
+    and leaves its tile (whose box is then made exact again), and the next is tried."""
+    tmem, act, box, ti = tl[1], tl[4], tl[6], tl[7]
+    while True:
+        na = ti[0]
+        if na == 0:  # an empty pool
+            hold[c] = -1
+            return nu
+        top = box[NCRIT + c, 0]
+        for p in range(1, na):
+            top = max(top, box[NCRIT + c, p])
+        p = 0
+        while box[NCRIT + c, p] != top:
+            p += 1
+        t = act[p]
+        i = 0
+        while cn[tmem[t, i], c] != top:
+            i += 1
+        v = tmem[t, i]
+        w = _tile_dominator(v, cn, lohi, dirty, tl)
+        if w < 0:
+            for k in range(NCRIT):
+                hc[c, k] = cn[v, k]
+            hold[c] = v
+            return nu
+        tile_remove(v, cn, tl)
+        nu = _u_add(v, w, nxt, prv, upos, nu, n)
+
+
+@njit(cache=True, _nrt=False)
+def _release(v: int, cn: np.ndarray, lohi: np.ndarray, dirty: np.ndarray, hc: np.ndarray, hold: np.ndarray,
+             stale: np.ndarray, nxt: np.ndarray, prv: np.ndarray, upos: np.ndarray, nu: int, n: int, tl: tuple,
+             tmp: np.ndarray, qi: np.ndarray) -> int:
+    """With the tiles: the cells ``v`` witnessed, checked again in lexicographic order of their
+    criteria. The tiles hold the open cells off ``U``, which answer every check (a dominator in
+    ``U`` is dominated by its witness, and so on to a cell off ``U``) once each cell of ``v``'s
+    list that could dominate another, which comes before it in that order, has been placed: in
+    ``U`` under a witness or in its tile. Returns ``U``'s size."""
+    head = n + v
+    nc = 0
+    y = nxt[head]
+    while y != head:
+        tmp[nc] = y
+        nc += 1
+        y = nxt[y]
+    nxt[head] = head
+    prv[head] = head
+    _lex_sort(tmp, nc, cn)
+    for i in range(nc):
+        y = tmp[i]
+        upos[y] = -1  # off v's list (emptied above)
+        nu -= 1
+        w = _tile_dominator(y, cn, lohi, dirty, tl)
+        if w >= 0:
+            nu = _u_add(y, w, nxt, prv, upos, nu, n)
+        else:  # on the front now
+            _raise(y, cn, hc, hold, stale)
+            tile_add(y, cn, tl)
+            nq_note(y, qi)
+    return nu
+
+
 @njit(cache=True, inline="always")
 def _box_leave(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, lohi: np.ndarray,
                dirty: np.ndarray, hc: np.ndarray, hold: np.ndarray, stale: np.ndarray, nxt: np.ndarray,
-               prv: np.ndarray, upos: np.ndarray, nu: int, n: int) -> int:
+               prv: np.ndarray, upos: np.ndarray, nu: int, n: int, live: bool, tl: tuple, tmp: np.ndarray,
+               qi: np.ndarray) -> int:
     """Cell ``v`` has left the pool: its criteria's maxima go stale if it held them, the cells it
-    witnessed (its list) are checked again. Returns ``U``'s size."""
+    witnessed (its list) are checked again; those on the front now are noted to the queue of next
+    choices (:func:`planner.po_flat_queue.nq_note`: a cell of ``U`` may score below its bound, its
+    dominator no longer). Returns ``U``'s size."""
     if upos[v] >= 0:
         nu = _u_remove(v, nxt, prv, upos, nu)
+    elif live:
+        tile_remove(v, cn, tl)
     head = n + v
-    y = nxt[head]
-    nxt[head] = head
-    prv[head] = head
+    if live:
+        if nxt[head] != head:
+            nu = _release(v, cn, lohi, dirty, hc, hold, stale, nxt, prv, upos, nu, n, tl, tmp, qi)
+        y = head
+    else:
+        y = nxt[head]
+        nxt[head] = head
+        prv[head] = head
     while y != head:
         after = nxt[y]
         upos[y] = -1  # off v's list (emptied above)
@@ -219,6 +346,7 @@ def _box_leave(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: in
             nu = _u_add(y, w, nxt, prv, upos, nu, n)
         else:  # on the front now
             _raise(y, cn, hc, hold, stale)
+            nq_note(y, qi)
         y = after
     for c in range(NCRIT):
         if hold[c] == v:
@@ -229,7 +357,7 @@ def _box_leave(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: in
 @njit(cache=True, inline="always")
 def _box_enter(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, lohi: np.ndarray,
                dirty: np.ndarray, hc: np.ndarray, hold: np.ndarray, stale: np.ndarray, nxt: np.ndarray,
-               prv: np.ndarray, upos: np.ndarray, nu: int, n: int) -> int:
+               prv: np.ndarray, upos: np.ndarray, nu: int, n: int, live: bool, tl: tuple) -> int:
     """Cell ``v`` has joined the pool: a holder it dominates leaves the front (its criterion goes
     stale); above the box, or at a stale maximum, it is checked and raises the box (or holds the
     maximum) or is listed. Returns ``U``'s size."""
@@ -242,11 +370,15 @@ def _box_enter(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: in
     for c in range(NCRIT):
         above |= cn[v, c] > hc[c, c] or (stale[c] and cn[v, c] == hc[c, c])
     if not above:
+        if live:
+            tile_add(v, cn, tl)
         return nu
-    w = _dominator(v, cn, x, pid, count, lohi, dirty)
+    w = _check(v, cn, x, pid, count, lohi, dirty, live, tl)
     if w >= 0:
         return _u_add(v, w, nxt, prv, upos, nu, n)
     _raise(v, cn, hc, hold, stale)
+    if live:
+        tile_add(v, cn, tl)
     return nu
 
 
@@ -285,17 +417,50 @@ def _inverse_gap(lo: float, hi: float) -> float:
 
 
 @njit(cache=True, inline="always")
-def _box_select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray, count: int, lohi: np.ndarray,
-                dirty: np.ndarray, fr: np.ndarray, hc: np.ndarray, buf: np.ndarray, bufbits: np.ndarray,
-                ix: tuple) -> int:
-    """The cell ``astar-po`` expands: the pool's minima and the front's maxima normalise."""
+def _queue_clear(p: int, pid: np.ndarray, upos: np.ndarray, qf: np.ndarray, qi: np.ndarray) -> bool:
+    """Whether the queue of next choices' answer ``p`` (pool position) is the box rule's: the queue
+    holds every front cell whose score is below its bound (the open cells above the box, which
+    its bound may not cover, are dominated and never score below their front dominators), so its
+    first entry is the choice unless another entry shares its score (a dominator would: the
+    rule's tie) or the cell is listed in ``U``."""
+    if qi[QVALID] == 0:
+        return False
+    head = qi[QHEAD]
+    if qi[QCELL + head] != pid[p] or upos[pid[p]] >= 0:
+        return False
+    return head + 1 == qi[QEND] or qf[QSC + head + 1] != qf[QSC + head]
+
+
+@njit(cache=True, inline="always")
+def _box_select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray, pos: np.ndarray, count: int,
+                lohi: np.ndarray, dirty: np.ndarray, fr: np.ndarray, hc: np.ndarray, upos: np.ndarray,
+                buf: np.ndarray, bufbits: np.ndarray, ix: tuple) -> int:
+    """The cell ``astar-po`` expands: the pool's minima and the front's maxima normalise. From
+    ``qi[QFROM]`` open cells on, the queue of next choices answers (:mod:`planner.po_flat_queue`,
+    with the ranges ``fr``), filled by a vector pass when it runs dry, as on the front kernel;
+    a tie at its first score goes to :func:`_box_argmin`."""
+    qf, qi = ix[7], ix[9]
     if count == 1:
+        nq_off(qi)
         return pid[0]
     _refresh(xbits, count, lohi, dirty, ix)
     r0, r1 = _inverse_gap(lohi[0, 0], hc[0, 0]), _inverse_gap(lohi[0, 1], hc[1, 1])
     r2, r3 = _inverse_gap(lohi[0, 2], hc[2, 2]), _inverse_gap(lohi[0, 3], hc[3, 3])
     exact = not (r0 < np.inf and r1 < np.inf and r2 < np.inf and r3 < np.inf)  # a span below 2**-1024
     limit = np.inf
+    if not exact and qf[QSWIN] > 0.0 and count >= qi[QFROM]:
+        for c in range(NCRIT):
+            fr[0, c] = lohi[0, c]
+            fr[1, c] = hc[c, c]
+        p = _queue_select(x, pid, pord, pos, count, fr, ix)
+        if p < 0:
+            _approx_scores(x, count, fr, r0, r1, r2, r3, buf)
+            p = _scan_fill(x, pid, pord, count, fr, buf, _min_key(bufbits, count), ix[6][1], qf, ix[8], qi)
+        if _queue_clear(p, pid, upos, qf, qi):
+            return pid[p]
+        exact = True
+    if qi[QVALID] != 0:
+        nq_off(qi)
     if not exact:
         _approx_scores(x, count, lohi, r0, r1, r2, r3, buf)  # (reads the minima only)
         k1 = _min_key(bufbits, count)
@@ -315,7 +480,7 @@ def box_slice(
     order_of: np.ndarray, cn: np.ndarray, pos: np.ndarray, x: np.ndarray, pid: np.ndarray, pord: np.ndarray,
     lohi: np.ndarray, dirty: np.ndarray, fr: np.ndarray, hc: np.ndarray, hold: np.ndarray, stale: np.ndarray,
     nxt: np.ndarray, prv: np.ndarray, upos: np.ndarray, buf: np.ndarray, xbits: np.ndarray, bufbits: np.ndarray,
-    ints: np.ndarray, ix: tuple, open_limit: int, budget: int,
+    ints: np.ndarray, ix: tuple, tl: tuple, tmp: np.ndarray, open_limit: int, budget: int,
 ) -> int:
     """At most ``budget`` expansions of Alg. 1 with the ``astar-po`` rule, and none once more than
     ``open_limit`` cells are open (then ``RUNNING``: the caller goes on with the front kernel,
@@ -330,15 +495,28 @@ def box_slice(
     count = ints[3]
     nu = ints[4]
     status = NO_PATH
+    live = tiles_live(tl)
     while m > 0:
         if budget <= 0 or m > open_limit:
             status = RUNNING
             break
+        if not live and count >= tl[7][1]:  # the open cells off U into the tiles
+            if tl[0].shape[0] < n:  # (the caller makes them: :class:`planner.po_flat.FlatSearch`)
+                status = RUNNING
+                break
+            for i in range(count):
+                if upos[pid[i]] < 0:
+                    tile_add(pid[i], cn, tl)
+            tl[7][2] = 1
+            live = True
         for c in range(NCRIT):
             if stale[c]:
-                nu = _rescan(c, cn, x, pid, count, lohi, dirty, hc, hold, nxt, prv, upos, nu, n)
+                if live:
+                    nu = _rescan_tiles(c, cn, hc, hold, nxt, prv, upos, nu, n, lohi, dirty, tl)
+                else:
+                    nu = _rescan(c, cn, x, pid, count, lohi, dirty, hc, hold, nxt, prv, upos, nu, n)
                 stale[c] = False
-        q = _box_select(x, xbits, pid, pord, count, lohi, dirty, fr, hc, buf, bufbits, ix)
+        q = _box_select(x, xbits, pid, pord, pos, count, lohi, dirty, fr, hc, upos, buf, bufbits, ix)
         _prefetch_around(q, width, succ, g, state)
         state[q] = 2
         m -= 1
@@ -347,7 +525,7 @@ def box_slice(
         gq = g[q]
         found = False
         count = _pool_remove(q, x, pid, pord, pos, count, lohi, dirty, ix, False)
-        nu = _box_leave(q, cn, x, pid, count, lohi, dirty, hc, hold, stale, nxt, prv, upos, nu, n)
+        nu = _box_leave(q, cn, x, pid, count, lohi, dirty, hc, hold, stale, nxt, prv, upos, nu, n, live, tl, tmp, ix[9])
         for d in range(8):  # the loop of flat_slice's astar-norm branch, with the box's two rules
             j, ng, sj = successor(q, d, succ, goal, gq, step, state, g, parent)
             if sj == SKIP:
@@ -357,12 +535,13 @@ def box_slice(
                 break
             if sj == 1:
                 count = _pool_remove(j, x, pid, pord, pos, count, lohi, dirty, ix, False)
-                nu = _box_leave(j, cn, x, pid, count, lohi, dirty, hc, hold, stale, nxt, prv, upos, nu, n)
+                nu = _box_leave(j, cn, x, pid, count, lohi, dirty, hc, hold, stale, nxt, prv, upos, nu, n, live, tl,
+                                tmp, ix[9])
             else:
                 counter, m = _opened(j, counter, m, order_of, state)
             _relaxed(j, q, d, ng, g, parent, cn, h, e, s_in, use_solar)
             count = _pool_add(j, cn, order_of, x, pid, pord, pos, count, lohi, dirty, ix, False)
-            nu = _box_enter(j, cn, x, pid, count, lohi, dirty, hc, hold, stale, nxt, prv, upos, nu, n)
+            nu = _box_enter(j, cn, x, pid, count, lohi, dirty, hc, hold, stale, nxt, prv, upos, nu, n, live, tl)
         if found:
             status = FOUND
             break

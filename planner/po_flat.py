@@ -33,7 +33,8 @@ scratch (:func:`planner.po_reference.select`):
   scores exactly the members within ``3e-3`` of the smallest and keeps them as the queue of next
   choices (:mod:`planner.po_flat_queue`), which answers the following selections while it holds
   one, as it does the index's. ``astar-po-matlab`` takes the smallest ``g``.
-* **Box** (``astar-po`` while at most :data:`BOX_UNTIL` cells are open): the pool is the open list,
+* **Box** (``astar-po``; while at most :data:`BOX_UNTIL` cells are open, which the planner never
+  passes): the pool is the open list,
   as for ``astar-norm``, and only the front's maxima are kept (:mod:`planner.po_box`: the front's
   minima are the open list's, and with the front's ranges no dominated cell scores below its
   dominator, so the open list's least sum is the front's); then the front below is built once
@@ -185,13 +186,20 @@ def flat_slice(
 FRONT_INDEX_FROM = 10**12
 
 #: ``astar-po`` runs on the box kernel (:mod:`planner.po_box`) while at most this many cells are
-#: open, then on the front kernel, built once from the open list (:func:`planner.po_box.open_to_front`).
-#: Measured with ``python -m benchmarks.bench_box --until 0 2048 1536 3072`` (single runs, same
-#: searches): the first 5 M expansions of the 1000x1000 goal map of ``benchmarks/bench_scale.py``
-#: took 1.08 of the front kernel's time with 2048, 1.00 with 1536 and 1.54 with 3072 (the open list
-#: outgrows the box kernel's passes), and 0.92 with 2048 in a second run; mars-like maps of 250 and
-#: 500 cells a side, whose open lists stay shorter, 0.40-0.58 and 0.66-0.90.
-BOX_UNTIL = 2048
+#: open, then on the front kernel, built once from the open list (:func:`planner.po_box.open_to_front`):
+#: the planner never hands over. With the box kernel's checks through tiles and its selection
+#: through the queue of next choices on large open lists, it took 0.73 of the front kernel's time
+#: over the first 5 M expansions of the 1000x1000 goal map of ``benchmarks/bench_scale.py``, 0.878
+#: and 0.728 over expansions 20-22 M and 60-62 M, 0.35 on the 500x500 mars-like map (see
+#: :mod:`planner.po_box`, "Large open lists"). With one pass over the open list per check and per
+#: selection it had handed over at 2,048 open cells (``bench_box --until``: 3,072 took 1.54 of the
+#: front kernel's time over the first 5 M expansions). Tests hand over early to keep the front
+#: kernel's hand-over exact.
+BOX_UNTIL = 1 << 62
+
+#: The box kernel checks cells through tiles of the open cells off its list ``U``
+#: (:mod:`planner.po_flat_tiles`) from this many open cells on, instead of a pass over the open list.
+BOX_TILES_FROM = 512
 
 
 class FlatSearch(SlicedSearch):
@@ -220,7 +228,8 @@ class FlatSearch(SlicedSearch):
 
     def __init__(self, succ: np.ndarray, step: np.ndarray, h: np.ndarray, e: np.ndarray,
                  s_in: np.ndarray, use_solar: bool, start: int, goal: int, mode: int, tiles_from: int = TILES_FROM,
-                 prefetch: bool = True, box_until: int = BOX_UNTIL, **index: int) -> None:
+                 prefetch: bool = True, box_until: int = BOX_UNTIL, box_tiles_from: int = BOX_TILES_FROM,
+                 **index: int) -> None:
         n = succ.shape[0]
         width = grid_width(succ)
         self.static = (*kernel_arrays(succ, step, h, e, s_in), bool(use_solar), int(goal), int(mode),
@@ -251,7 +260,8 @@ class FlatSearch(SlicedSearch):
         self.box_until = int(box_until) if mode == MODE_PO and box_until > 0 else 0
         # the front's tiles: made at the box kernel's hand-over (most small searches never reach it)
         self._tiles = (n, width, tiles_from) if keep_front else (1, 1, tiles_from)
-        self.tl = new_tiles(1, 1, tiles_from) if self.box_until else new_tiles(*self._tiles)
+        self._box_tiles = (n, width, max(int(box_tiles_from), 1))
+        self.tl = new_tiles(1, 1, self._box_tiles[2]) if self.box_until else new_tiles(*self._tiles)
         if self.box_until:  # the box kernel's state; its U's lists live in nxt and prv until the front kernel's
             self.box = (np.zeros((2, NCRIT)), np.zeros((NCRIT, NCRIT)), np.full(NCRIT, start, np.int64),
                         np.zeros(NCRIT, np.bool_), np.full(n, -1, np.int64))
@@ -281,10 +291,17 @@ class FlatSearch(SlicedSearch):
         if self.box_until:
             done = int(self.ints[2])
             fr, hc, hold, stale, upos = self.box
-            status = box_slice(*self.static[:7], self.static[8], self.g, self.parent, self.state, self.order_of,
-                               self.cn, self.pos, self.x, self.pid, self.pord, self.lohi, self.dirty, fr, hc, hold,
-                               stale, self.nxt, self.prv, upos, self.buf, *self.bits, self.ints, self.ix,
-                               self.box_until, budget)
+            while True:
+                status = box_slice(*self.static[:7], self.static[8], self.g, self.parent, self.state,
+                                   self.order_of, self.cn, self.pos, self.x, self.pid, self.pord, self.lohi,
+                                   self.dirty, fr, hc, hold, stale, self.nxt, self.prv, upos, self.buf, *self.bits,
+                                   self.ints, self.ix, self.tl, self.tmp, self.box_until,
+                                   budget - (int(self.ints[2]) - done))
+                if status == RUNNING and self.tl[0].shape[0] == 1 < self.g.shape[0] and \
+                        self.ints[3] >= self.tl[7][1] and self.ints[0] <= self.box_until:
+                    self.tl = new_tiles(*self._box_tiles)  # the box kernel's tiles (it stopped for them)
+                    continue
+                break
             if status != RUNNING or self.ints[0] <= self.box_until:
                 return status
             self.ints[3] = open_to_front(self.cn, self.order_of, self.x, self.pid, self.pord, self.pos,

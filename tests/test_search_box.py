@@ -15,8 +15,14 @@ from planner.po_box import _box_argmin
 from planner.po_flat import BOX_UNTIL, FlatSearch
 from planner.po_reference import kernel_arrays
 
-#: Open-list sizes at which the searches below hand over to the front kernel: never, at once, early.
-HAND_OVER = (10**9, 1, 7)
+#: Open-list sizes at which the searches below hand over to the front kernel (never, at once, early),
+#: from which the box kernel checks cells through its tiles (the planner's, from the start, early), and
+#: from which its selection goes through the queue of next choices (the planner's, early, with a tiny window).
+HAND_OVER = ({"box_until": 10**9}, {"box_until": 1}, {"box_until": 7},
+             {"box_until": 10**9, "box_tiles_from": 1}, {"box_until": 10**9, "box_tiles_from": 6},
+             {"box_until": 40, "box_tiles_from": 3},
+             {"box_until": 10**9, "queue_from": 2}, {"box_until": 10**9, "box_tiles_from": 6, "queue_from": 5},
+             {"box_until": 10**9, "queue_from": 2, "scan_window": 1e-9})
 
 
 @pytest.mark.parametrize("seed", range(8))
@@ -28,9 +34,9 @@ def test_box_searches_equal_the_scratch_kernel(seed: int, corner: bool) -> None:
     problem = prepare(random_scenario(rows, cols, 500 + seed, 0.1 + 0.03 * seed), corner_cutting=corner)
     args = kernel_inputs(problem)
     ref = reference_kernel(*args, MODE_PO, False)
-    for until in HAND_OVER:
-        path, expansions = FlatSearch(*args, MODE_PO, box_until=until).run_to_end()
-        assert expansions == ref[1] and np.array_equal(path, ref[0]), until
+    for options in HAND_OVER:
+        path, expansions = FlatSearch(*args, MODE_PO, **options).run_to_end()
+        assert expansions == ref[1] and np.array_equal(path, ref[0]), options
 
 
 def test_coarse_criteria_with_many_ties_keep_the_reference_choices() -> None:
@@ -50,9 +56,9 @@ def test_coarse_criteria_with_many_ties_keep_the_reference_choices() -> None:
         step = np.ones(8) if t % 2 else np.array([1, 1, 1, 1, 2, 2, 2, 2.0])
         args = (*kernel_arrays(neighbour_table(free), step, h, e, s_in), bool(t % 3), 0, n - 1)
         ref = reference_kernel(*args, MODE_PO, False)
-        for until in HAND_OVER:
-            path, expansions = FlatSearch(*args, MODE_PO, box_until=until).run_to_end()
-            assert expansions == ref[1] and np.array_equal(path, ref[0]), (t, until)
+        for options in HAND_OVER:
+            path, expansions = FlatSearch(*args, MODE_PO, **options).run_to_end()
+            assert expansions == ref[1] and np.array_equal(path, ref[0]), (t, options)
 
 
 def test_a_dominated_cell_tied_at_the_smallest_sum_is_not_chosen() -> None:
@@ -99,3 +105,38 @@ def test_the_planner_runs_astar_po_on_the_box_kernel_and_astar_norm_never() -> N
     other_path, other_expansions = front.run_to_end()
     assert other_expansions == expansions and np.array_equal(other_path, path)
     assert FlatSearch(*args, MODE_NORM).box_until == 0
+
+
+def test_the_box_kernels_tiles_hold_the_open_cells_off_u() -> None:
+    """With its tiles on, at every expansion of a search: the tiles' members are exactly the open
+    cells not listed in ``U``, each tile's box is its members' exact bounds, and every cell of ``U``
+    sits in the list of an open witness that dominates it."""
+    problem = prepare(random_scenario(24, 24, 11, 0.15), corner_cutting=False)
+    args = kernel_inputs(problem)
+    n = args[0].shape[0]
+    run = FlatSearch(*args, MODE_PO, box_until=10**9, box_tiles_from=4)
+    listed_seen = 0
+    while not run.advance(1)[0]:
+        tof, tmem, tcnt, _, act, _, box, ti = run.tl[:8]
+        if ti[2] == 0:
+            continue
+        upos = run.box[4]
+        open_cells = set(np.flatnonzero(run.state == 1).tolist())
+        members = [int(v) for p in range(ti[0]) for v in tmem[act[p], : tcnt[act[p]]]]
+        assert sorted(members) == sorted(c for c in open_cells if upos[c] < 0)
+        for p in range(ti[0]):
+            cells = tmem[act[p], : tcnt[act[p]]]
+            assert np.array_equal(box[:4, p], run.cn[cells].min(axis=0))
+            assert np.array_equal(box[4:, p], run.cn[cells].max(axis=0))
+        for c in open_cells:
+            w = int(upos[c])
+            if w < 0:
+                continue
+            listed_seen += 1
+            assert w in open_cells and upos[w] != c
+            assert np.all(run.cn[w] <= run.cn[c]) and np.any(run.cn[w] < run.cn[c])
+            y = run.nxt[n + w]  # c is in w's list
+            while y != n + w and y != c:
+                y = run.nxt[y]
+            assert y == c
+    assert listed_seen > 0 and run.tl[0].shape[0] == n
