@@ -78,8 +78,11 @@ as on the front kernel (:mod:`planner.po_flat_queue`, with the ranges ``(lo, H)`
 holds for every cell inside the box, a cell of ``U`` that joins the front is noted to it, and a
 tie at its first score, or a first cell in ``U``, goes to :func:`_box_argmin` (:func:`_queue_clear`).
 Measured against the front kernel on the same search states (``python -m benchmarks.ab_kernel --a .
---b . --b-options '{"box_until": 1000000000}' --rule astar-po``): 0.878 of its time per expansion
-over expansions 20-22 M of the goal map and 0.728 over 60-62 M; ``python -m benchmarks.bench_box
+--b . --b-options '{"box_until": 1000000000}' --rule astar-po``, with a queue of 16 entries): 0.878
+of its time per expansion over expansions 20-22 M of the goal map, 0.728 over 60-62 M and 1.098
+over 120-122 M (the open list, 7,700 cells there, then costs more than the front kernel's front;
+64 entries, :data:`planner.po_flat_queue.BOX_QCAP`, read 0.906 of 16's at 20-22 M and 1.002 at
+100-102 M); ``python -m benchmarks.bench_box
 --until 0 2048 4096 1000000000 --sizes 250 500``: the goal map's first 5 M expansions 0.73 of its
 time (1.96 with the passes, which is why the planner used to hand over to the front kernel at
 2,048 open cells, :func:`open_to_front`), the 500x500 mars-like map 0.35 (0.71-0.78). So the
@@ -426,7 +429,7 @@ def _queue_clear(p: int, pid: np.ndarray, upos: np.ndarray, qf: np.ndarray, qi: 
     if qi[QVALID] == 0:
         return False
     head = qi[QHEAD]
-    if qi[QCELL + head] != pid[p] or upos[pid[p]] >= 0:
+    if qi[QCELL + 2 * head] != pid[p] or upos[pid[p]] >= 0:
         return False
     return head + 1 == qi[QEND] or qf[QSC + head + 1] != qf[QSC + head]
 

@@ -84,6 +84,7 @@ from planner.po_box import box_slice, open_to_front
 from planner.po_flat_front import _front_enter, _front_leave
 from planner.po_flat_index import new_index
 from planner.po_flat_pool import NCRIT, _opened, _pool_add, _pool_remove, _prefetch_around, _relaxed, _select
+from planner.po_flat_queue import BOX_QCAP
 from planner.po_flat_tiles import TILES_FROM, grid_width, new_tiles
 from planner.po_reference import AT_GOAL, MODE_NORM, MODE_PO, SKIP, SlicedSearch, kernel_arrays, successor
 
@@ -256,8 +257,10 @@ class FlatSearch(SlicedSearch):
         self.ints = np.zeros(5, np.int64)  # the last: the box kernel's U size
         if keep_front:
             index.setdefault("min_count", FRONT_INDEX_FROM)
-        self.ix = new_index(n, **index)
         self.box_until = int(box_until) if mode == MODE_PO and box_until > 0 else 0
+        if self.box_until:  # a queue over the open list (the front kernel's, after a hand-over, keeps it)
+            index.setdefault("queue_cap", BOX_QCAP)
+        self.ix = new_index(n, **index)
         # the front's tiles: made at the box kernel's hand-over (most small searches never reach it)
         self._tiles = (n, width, tiles_from) if keep_front else (1, 1, tiles_from)
         self._box_tiles = (n, width, max(int(box_tiles_from), 1))

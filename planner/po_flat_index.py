@@ -52,7 +52,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from planner.po_flat_queue import SCAN_FROM, SCAN_WINDOW, WINDOW, new_queue
+from planner.po_flat_queue import QCAP, SCAN_FROM, SCAN_WINDOW, WINDOW, new_queue
 
 NCRIT = 4
 #: Most buckets; the build uses about one per :data:`PER_BUCKET` members, at least :data:`MIN_BUCKETS`.
@@ -81,7 +81,8 @@ IXF_LEN = STACK + 64
 
 
 def new_index(n: int, min_count: int = MIN_COUNT, drift: float = DRIFT, per_bucket: int = PER_BUCKET,
-              window: float = WINDOW, queue_from: int = SCAN_FROM, scan_window: float = SCAN_WINDOW) -> tuple:
+              window: float = WINDOW, queue_from: int = SCAN_FROM, scan_window: float = SCAN_WINDOW,
+              queue_cap: int = QCAP) -> tuple:
     """Arrays of an empty (invalid) index over at most ``n`` members.
 
     Parameters
@@ -92,10 +93,10 @@ def new_index(n: int, min_count: int = MIN_COUNT, drift: float = DRIFT, per_buck
         Pool size from which the index is built, error spread of the keys allowed before a rebuild,
         and members per bucket at a build (tests use small and extreme values to exercise the
         index on small pools).
-    window, queue_from, scan_window
+    window, queue_from, scan_window, queue_cap
         Window of the queue of next choices (:mod:`planner.po_flat_queue`; 0: none), the pool size
-        from which the selection's vector pass fills it too (the index's selections always do), and
-        the window of those fills.
+        from which the selection's vector pass fills it too (the index's selections always do), the
+        window of those fills, and the most entries it keeps.
     """
     ixi = np.zeros(IXI_LEN, np.int64)
     ixi[MINCOUNT], ixi[PERBUCKET] = max(int(min_count), 2), max(int(per_bucket), 1)
@@ -104,7 +105,7 @@ def new_index(n: int, min_count: int = MIN_COUNT, drift: float = DRIFT, per_buck
     ixf[DRIFTV] = max(float(drift), 0.0)
     return (np.empty((n, 2)), np.empty((3, n), np.int64), np.zeros((4, MAX_BUCKETS), np.int64),
             _line_aligned_zeros(2 * MAX_BUCKETS, 4), ixi, ixf, np.empty((2, n), np.int64),
-            *new_queue(window, queue_from, scan_window))
+            *new_queue(window, queue_from, scan_window, queue_cap))
 
 
 def _line_aligned_zeros(rows: int, cols: int) -> np.ndarray:

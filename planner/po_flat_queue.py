@@ -9,7 +9,8 @@ smallest approximate score is scored exactly (:func:`planner.po_flat_pool._scan_
 narrowed when too many are). Every member whose exact score is below
 ``T = s* + w`` (``s*`` the smallest, less :data:`planner.po_flat_pool.SCORE_SLACK`: the branch and
 bound's guarantee holds up to the scores' rounding) is kept here, sorted by ``(score, entry
-order)``, at most :data:`QCAP` of them (past that, ``T`` is lowered to the first score not kept).
+order)``, at most :data:`QCAP` of them (:data:`BOX_QCAP` in the box kernel; past that, ``T`` is
+lowered to the first score not kept).
 The queue holds *every* member whose score is below ``T``, and keeps holding them:
 
 * the members that enter between two selections (:func:`nq_note`, at most :data:`QPEND`) are
@@ -36,10 +37,10 @@ On ``astar-po``'s front there (no index: its members churn) a simulation of the 
 cells), each a vector pass over the front saved.
 
 Arrays (``nq`` is ``(qf, qx, qi)``): ``qf`` float: the ranges the scores were made with (``lo``
-then ``hi`` of each criterion), ``T``, the two windows, the entries' scores; ``qx`` (NCRIT, QCAP) the
-entries' criteria; ``qi`` int: validity, first and end entry, pending count, selections answered,
-fills and range moves followed so far, the pool size from which scans fill it, then per entry its
-cell and entry order, then the pending cells.
+then ``hi`` of each criterion), ``T``, the two windows, the entries' scores; ``qx`` (NCRIT,
+capacity) the entries' criteria; ``qi`` int: validity, first and end entry, pending count,
+selections answered, fills and range moves followed so far, the pool size from which scans fill
+it, then the pending cells, then per entry its cell and entry order.
 """
 
 from __future__ import annotations
@@ -50,6 +51,11 @@ from numba import njit
 NCRIT = 4
 #: Entries kept at most (goal map, following the moves, window 1e-3: 8 entries 0.840, 16 0.818, 32 0.836).
 QCAP = 16
+#: Entries kept at most by the box kernel's queue (:mod:`planner.po_box`), over the whole open list:
+#: more members lie near the least score there than on the front, and a queue of 16 ran dry at 15 % of
+#: the selections at 20 M expansions of the goal map (64 entries: 0.906 of the time per expansion
+#: over expansions 20-22 M, 1.002 over 100-102 M, ``benchmarks/ab_kernel.py``).
+BOX_QCAP = 64
 #: Members that may enter between two selections before the queue gives up (a cell has 8 successors).
 QPEND = 16
 #: Default window, in units of the normalised sum (0 turns the queue off). On the 1000x1000 goal map
@@ -66,34 +72,35 @@ SCAN_WINDOW = 3e-3
 #: ``qf`` slots: the ranges the scores were made with (8), ``T``, the window, the scans' window, the
 #: entries' scores.
 QLO, QHI, QT, QWIN, QSWIN, QSC = 0, 4, 8, 9, 10, 11
-QF_LEN = QSC + QCAP
 #: Pool size from which the selection's vector pass fills the queue too (:func:`planner.po_flat_pool._scan_fill`),
 #: so that a pool too churned for the index (``astar-po``'s front) is not scanned whole at every
 #: selection. Smaller pools are scanned: a pass over a few hundred members costs about what the
 #: queue's upkeep does.
 SCAN_FROM = 512
 #: ``qi`` slots: validity, first entry, end entry, pending count, selections answered, fills, range
-#: moves followed, the pool size from which scans fill the queue; then the entries' cells, their
-#: entry orders, the pending cells.
-QVALID, QHEAD, QEND, QNPEND, QHITS, QFILLS, QMOVED, QFROM, QCELL = 0, 1, 2, 3, 4, 5, 6, 7, 8
-QORD = QCELL + QCAP
-QPENDS = QORD + QCAP
-QI_LEN = QPENDS + QPEND
+#: moves followed, the pool size from which scans fill the queue; then the pending cells; then per
+#: entry ``e`` its cell (``QCELL + 2 e``) and entry order (``QORD + 2 e``), so that no slot's place
+#: depends on the queue's capacity (``qx.shape[1]``).
+QVALID, QHEAD, QEND, QNPEND, QHITS, QFILLS, QMOVED, QFROM, QPENDS = 0, 1, 2, 3, 4, 5, 6, 7, 8
+QCELL = QPENDS + QPEND
+QORD = QCELL + 1
 #: What :func:`nq_state` finds: no queue, the same ranges, or ranges that moved (the entries must be scored again).
 NQ_OFF, NQ_SAME, NQ_MOVED = 0, 1, 2
 
 
-def new_queue(window: float = WINDOW, scan_from: int = SCAN_FROM,
-              scan_window: float = SCAN_WINDOW) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def new_queue(window: float = WINDOW, scan_from: int = SCAN_FROM, scan_window: float = SCAN_WINDOW,
+              cap: int = QCAP) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Arrays ``(qf, qx, qi)`` of an empty queue, filled by the index's selections with ``window``
     and, from ``scan_from`` members on, by the vector pass's with ``scan_window`` (a window of 0:
-    never filled; ``window`` 0 turns both off); ``qx`` (NCRIT, QCAP) holds the entries' criteria."""
-    qf = np.zeros(QF_LEN)
+    never filled; ``window`` 0 turns both off), at most ``cap`` entries; ``qx`` (NCRIT, cap) holds
+    the entries' criteria."""
+    cap = max(int(cap), 1)
+    qf = np.zeros(QSC + cap)
     qf[QWIN] = max(float(window), 0.0)
     qf[QSWIN] = max(float(scan_window), 0.0) if qf[QWIN] > 0.0 else 0.0
-    qi = np.zeros(QI_LEN, np.int64)
+    qi = np.zeros(QCELL + 2 * cap, np.int64)
     qi[QFROM] = max(int(scan_from), 2)
-    return qf, np.zeros((NCRIT, QCAP)), qi
+    return qf, np.zeros((NCRIT, cap)), qi
 
 
 @njit(cache=True, inline="always")
@@ -172,14 +179,14 @@ def _copy(src: int, dst: int, qf: np.ndarray, qx: np.ndarray, qi: np.ndarray) ->
     qf[QSC + dst] = qf[QSC + src]
     for c in range(NCRIT):
         qx[c, dst] = qx[c, src]
-    qi[QCELL + dst] = qi[QCELL + src]
-    qi[QORD + dst] = qi[QORD + src]
+    qi[QCELL + 2 * dst] = qi[QCELL + 2 * src]
+    qi[QORD + 2 * dst] = qi[QORD + 2 * src]
 
 
 @njit(cache=True, inline="always")
 def _after(i: int, s: float, o: int, qf: np.ndarray, qi: np.ndarray) -> bool:
     """Whether entry ``i`` comes after score ``s`` and entry order ``o``."""
-    return qf[QSC + i] > s or (qf[QSC + i] == s and qi[QORD + i] > o)
+    return qf[QSC + i] > s or (qf[QSC + i] == s and qi[QORD + 2 * i] > o)
 
 
 @njit(cache=True, inline="always")
@@ -199,18 +206,18 @@ def nq_sort(qf: np.ndarray, qx: np.ndarray, qi: np.ndarray) -> None:
     those not below ``T``."""
     head, end = qi[QHEAD], qi[QEND]
     for i in range(head + 1, end):
-        s, o = qf[QSC + i], qi[QORD + i]
+        s, o = qf[QSC + i], qi[QORD + 2 * i]
         j = i
         while j > head and _after(j - 1, s, o, qf, qi):
             j -= 1
         if j < i:
-            x0, x1, x2, x3, v = qx[0, i], qx[1, i], qx[2, i], qx[3, i], qi[QCELL + i]
+            x0, x1, x2, x3, v = qx[0, i], qx[1, i], qx[2, i], qx[3, i], qi[QCELL + 2 * i]
             for k in range(i, j, -1):
                 _copy(k - 1, k, qf, qx, qi)
             qf[QSC + j] = s
             qx[0, j], qx[1, j], qx[2, j], qx[3, j] = x0, x1, x2, x3
-            qi[QCELL + j] = v
-            qi[QORD + j] = o
+            qi[QCELL + 2 * j] = v
+            qi[QORD + 2 * j] = o
     _exclude(qf[QT], qf, qi)
 
 
@@ -219,14 +226,15 @@ def nq_keep(s: float, p: int, x: np.ndarray, pid: np.ndarray, pord: np.ndarray, 
             qi: np.ndarray) -> None:
     """Keep the member at pool position ``p``, of exact score ``s < T``, in ``(score, order)`` order."""
     head, end = qi[QHEAD], qi[QEND]
-    if end == QCAP and head > 0:  # move the live entries to the front
+    cap = qx.shape[1]
+    if end == cap and head > 0:  # move the live entries to the front
         for i in range(head, end):
             _copy(i, i - head, qf, qx, qi)
         end -= head
         head = 0
         qi[QHEAD], qi[QEND] = head, end
     o = pord[p]
-    if end == QCAP:  # full: the last score goes (with its ties), or this one is not kept
+    if end == cap:  # full: the last score goes (with its ties), or this one is not kept
         last = qf[QSC + end - 1]
         if s >= last:
             _exclude(s, qf, qi)
@@ -240,8 +248,8 @@ def nq_keep(s: float, p: int, x: np.ndarray, pid: np.ndarray, pord: np.ndarray, 
     qf[QSC + i] = s
     for c in range(NCRIT):
         qx[c, i] = x[c, p]
-    qi[QCELL + i] = pid[p]
-    qi[QORD + i] = o
+    qi[QCELL + 2 * i] = pid[p]
+    qi[QORD + 2 * i] = o
     qi[QEND] = end + 1
 
 
@@ -277,9 +285,9 @@ def nq_first(x: np.ndarray, pid: np.ndarray, pord: np.ndarray, pos: np.ndarray, 
     qi[QNPEND] = 0
     while qi[QHEAD] < qi[QEND]:
         e = qi[QHEAD]
-        v = qi[QCELL + e]
+        v = qi[QCELL + 2 * e]
         p = pos[v]
-        if 0 <= p < count and pid[p] == v and pord[p] == qi[QORD + e]:
+        if 0 <= p < count and pid[p] == v and pord[p] == qi[QORD + 2 * e]:
             same = True
             for c in range(NCRIT):
                 same = same and x[c, p] == qx[c, e]
