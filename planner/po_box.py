@@ -40,7 +40,7 @@ too: they allow fused multiply-adds, which round monotonically, and no re-associ
 Cost per expansion, ``m`` open cells: the selection's vector passes over ``m`` (as ``astar-norm``'s
 without its index), four branch-free dominance tests per entering cell against the holders
 (whose criteria are kept beside ``H``: ``hc[c, c]`` is ``H_c``), a pass per check, and the list of
-the cells a leaving cell witnessed (``U`` is one list per witness, :func:`_u_add`; it was one array
+the cells a leaving cell witnessed (``U`` is one list per witness, :func:`planner.po_box_large._u_add`; it was one array
 scanned whole at every leave, and with the descending scans passing over the cells already listed
 this took ``astar-po`` on ``mars`` to 0.962 / 0.979 of its time at 70 / 250 deg, lockstep medians of
 300 alternating pairs in a scratch script; on the goal map ``U`` holds 600-1,100 cells past 5 M
@@ -58,37 +58,8 @@ plain pass of :func:`_dominator` together took ``astar-po`` to 0.91 of its time 
 ``astar-po`` takes 0.71-0.72 and 0.70-0.84 of the front kernel's time (0.86 and 0.74 before those
 changes; ``python -m benchmarks.bench_astar_po``, "front"), 0.40-0.90 on mars-like maps of
 150-500 cells a side (``python -m benchmarks.bench_box``).
-Large open lists (the 1000x1000 goal map of ``benchmarks/bench_scale.py``: 1,300-6,600 open
-cells over its first 16 M expansions, ``U`` 60-1,100 of them). Counted there with the kernel's
-passes (a scratch counting copy): cells entering above the box checked 0.002-0.14 times per
-expansion, witnessed cells re-checked 0.03-0.68, and the descending scans, which pass over the
-cells already in ``U``, 0.005-0.27 (without passing over them 0.05-25: a scan tried up to 440
-cells, most of them listed). So the checks are few, but each pass over the open list grew with it,
-as did the selection's. From :data:`planner.po_flat.BOX_TILES_FROM` open cells on:
-
-* the checks go through tiles (:mod:`planner.po_flat_tiles`) of the open cells *off* ``U``, which
-  answer every check (a dominator in ``U`` is dominated by its witness, and so on to a cell off
-  ``U``); a leaving witness's cells are checked in lexicographic order of their criteria, so that
-  those of them that could dominate a later one are placed first (:func:`_release`);
-* a descending scan takes the cell at the tiles' largest upper corner in ``x_c``, checks it, and
-  moves it to ``U`` if dominated (:func:`_rescan_tiles`);
-
-and from ``qi[QFROM]`` (512) open cells on the selection goes through the queue of next choices
-as on the front kernel (:mod:`planner.po_flat_queue`, with the ranges ``(lo, H)``): its bound
-holds for every cell inside the box, a cell of ``U`` that joins the front is noted to it, and a
-tie at its first score, or a first cell in ``U``, goes to :func:`_box_argmin` (:func:`_queue_clear`).
-Measured against the front kernel on the same search states (``python -m benchmarks.ab_kernel --a .
---b . --b-options '{"box_until": 1000000000}' --rule astar-po``, with a queue of 16 entries): 0.878
-of its time per expansion over expansions 20-22 M of the goal map, 0.728 over 60-62 M and 1.098
-over 120-122 M (the open list, 7,700 cells there, then costs more than the front kernel's front;
-64 entries, :data:`planner.po_flat_queue.BOX_QCAP`, read 0.906 of 16's at 20-22 M and 1.002 at
-100-102 M); ``python -m benchmarks.bench_box
---until 0 2048 4096 1000000000 --sizes 250 500``: the goal map's first 5 M expansions 0.73 of its
-time (1.96 with the passes, which is why the planner used to hand over to the front kernel at
-2,048 open cells, :func:`open_to_front`), the 500x500 mars-like map 0.35 (0.71-0.78). So the
-planner no longer hands over (:data:`planner.po_flat.BOX_UNTIL`). At 20 M expansions of the goal
-map the kernel's time goes to the queue's fills (27 %, a pass over the open list), the rescans of
-the pool's lost minima (13 %) and the tiles (14 %).
+Large open lists: see :mod:`planner.po_box_large`, whose rules this kernel follows from
+:data:`planner.po_flat.BOX_TILES_FROM` open cells on.
 """
 
 from __future__ import annotations
@@ -98,7 +69,17 @@ from numba import njit
 
 from planner.astar import FOUND, NO_PATH, RUNNING
 from planner.bits import bits_float
-from planner.po_flat_front import _dominated_member, _lex_sort, _link_after, _scan_up, _unlink
+from planner.po_box_large import (
+    _alone_at_a_minimum,
+    _queue_clear,
+    _raise,
+    _release,
+    _rescan_tiles,
+    _tile_dominator,
+    _u_add,
+    _u_remove,
+)
+from planner.po_flat_front import _dominated_member, _lex_sort, _link_after, _scan_up
 from planner.po_flat_pool import (
     _INDEX_MASK,
     KEY_ROUNDING,
@@ -117,29 +98,9 @@ from planner.po_flat_pool import (
     _relaxed,
     _scan_fill,
 )
-from planner.po_flat_queue import QCELL, QEND, QFROM, QHEAD, QSC, QSWIN, QVALID, nq_note, nq_off
-from planner.po_flat_tiles import tile_add, tile_dominator, tile_remove, tiles_live
+from planner.po_flat_queue import QFROM, QSWIN, QVALID, nq_note, nq_off
+from planner.po_flat_tiles import tile_add, tile_remove, tiles_live
 from planner.po_reference import AT_GOAL, SKIP, successor
-
-
-@njit(cache=True, inline="always")
-def _u_add(v: int, w: int, nxt: np.ndarray, prv: np.ndarray, upos: np.ndarray, nu: int, n: int) -> int:
-    """List cell ``v`` in ``U`` under witness ``w`` (moving it from another witness's list if it has
-    one); returns ``U``'s size."""
-    if upos[v] >= 0:
-        _unlink(nxt, prv, v)
-    else:
-        nu += 1
-    _link_after(nxt, prv, n + w, v)
-    upos[v] = w
-    return nu
-
-
-@njit(cache=True, inline="always")
-def _u_remove(v: int, nxt: np.ndarray, prv: np.ndarray, upos: np.ndarray, nu: int) -> int:
-    _unlink(nxt, prv, v)
-    upos[v] = -1
-    return nu - 1
 
 
 @njit(cache=True, inline="always")
@@ -164,23 +125,6 @@ def _dominator(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: in
 
 
 @njit(cache=True, inline="always")
-def _alone_at_a_minimum(v: int, cn: np.ndarray, lohi: np.ndarray, dirty: np.ndarray) -> bool:
-    """Whether pool cell ``v`` alone attains a criterion's minimum (then nothing dominates it)."""
-    for c in range(NCRIT):
-        if not dirty[c] and lohi[2, c] == 1.0 and cn[v, c] == lohi[0, c]:
-            return True
-    return False
-
-
-@njit(cache=True, _nrt=False)
-def _tile_dominator(v: int, cn: np.ndarray, lohi: np.ndarray, dirty: np.ndarray, tl: tuple) -> int:
-    """:func:`_dominator` through the tiles of the open cells off ``U`` (see :func:`_release`)."""
-    if _alone_at_a_minimum(v, cn, lohi, dirty):
-        return -1
-    return tile_dominator(cn[v, 0], cn[v, 1], cn[v, 2], cn[v, 3], cn, tl)
-
-
-@njit(cache=True, inline="always")
 def _check(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, lohi: np.ndarray,
            dirty: np.ndarray, live: bool, tl: tuple) -> int:
     """A pool cell that dominates ``v`` (-1 if none), through the tiles once they are on (the calls
@@ -188,18 +132,6 @@ def _check(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, l
     if live:
         return _tile_dominator(v, cn, lohi, dirty, tl)
     return _dominator(v, cn, x, pid, count, lohi, dirty)
-
-
-@njit(cache=True, inline="always")
-def _raise(v: int, cn: np.ndarray, hc: np.ndarray, hold: np.ndarray, stale: np.ndarray) -> None:
-    """Front cell ``v`` raises the box where it exceeds it, and holds a stale maximum it reaches
-    (no front cell exceeds a stale ``H_c``: it is the front's maximum or above it)."""
-    for c in range(NCRIT):
-        if cn[v, c] > hc[c, c] or (stale[c] and cn[v, c] == hc[c, c]):
-            for k in range(NCRIT):
-                hc[c, k] = cn[v, k]
-            hold[c] = v
-            stale[c] = False
 
 
 @njit(cache=True, inline="always")  # no fast math: -inf is its sentinel
@@ -250,72 +182,6 @@ def _rescan(c: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, 
             nu = _u_add(v, w, nxt, prv, upos, nu, n)
             i = _first_at(x, c, i + 1, count, top)
         bound = top
-
-
-@njit(cache=True, _nrt=False)
-def _rescan_tiles(c: int, cn: np.ndarray, hc: np.ndarray, hold: np.ndarray, nxt: np.ndarray, prv: np.ndarray,
-                  upos: np.ndarray, nu: int, n: int, lohi: np.ndarray, dirty: np.ndarray, tl: tuple) -> int:
-    """:func:`_rescan` through the tiles of the open cells off ``U`` (every front cell is one of
-    them): the cell at the largest upper corner in ``x_c``, checked; if dominated, it joins ``U``
-    and leaves its tile (whose box is then made exact again), and the next is tried."""
-    tmem, act, box, ti = tl[1], tl[4], tl[6], tl[7]
-    while True:
-        na = ti[0]
-        if na == 0:  # an empty pool
-            hold[c] = -1
-            return nu
-        top = box[NCRIT + c, 0]
-        for p in range(1, na):
-            top = max(top, box[NCRIT + c, p])
-        p = 0
-        while box[NCRIT + c, p] != top:
-            p += 1
-        t = act[p]
-        i = 0
-        while cn[tmem[t, i], c] != top:
-            i += 1
-        v = tmem[t, i]
-        w = _tile_dominator(v, cn, lohi, dirty, tl)
-        if w < 0:
-            for k in range(NCRIT):
-                hc[c, k] = cn[v, k]
-            hold[c] = v
-            return nu
-        tile_remove(v, cn, tl)
-        nu = _u_add(v, w, nxt, prv, upos, nu, n)
-
-
-@njit(cache=True, _nrt=False)
-def _release(v: int, cn: np.ndarray, lohi: np.ndarray, dirty: np.ndarray, hc: np.ndarray, hold: np.ndarray,
-             stale: np.ndarray, nxt: np.ndarray, prv: np.ndarray, upos: np.ndarray, nu: int, n: int, tl: tuple,
-             tmp: np.ndarray, qi: np.ndarray) -> int:
-    """With the tiles: the cells ``v`` witnessed, checked again in lexicographic order of their
-    criteria. The tiles hold the open cells off ``U``, which answer every check (a dominator in
-    ``U`` is dominated by its witness, and so on to a cell off ``U``) once each cell of ``v``'s
-    list that could dominate another, which comes before it in that order, has been placed: in
-    ``U`` under a witness or in its tile. Returns ``U``'s size."""
-    head = n + v
-    nc = 0
-    y = nxt[head]
-    while y != head:
-        tmp[nc] = y
-        nc += 1
-        y = nxt[y]
-    nxt[head] = head
-    prv[head] = head
-    _lex_sort(tmp, nc, cn)
-    for i in range(nc):
-        y = tmp[i]
-        upos[y] = -1  # off v's list (emptied above)
-        nu -= 1
-        w = _tile_dominator(y, cn, lohi, dirty, tl)
-        if w >= 0:
-            nu = _u_add(y, w, nxt, prv, upos, nu, n)
-        else:  # on the front now
-            _raise(y, cn, hc, hold, stale)
-            tile_add(y, cn, tl)
-            nq_note(y, qi)
-    return nu
 
 
 @njit(cache=True, inline="always")
@@ -417,21 +283,6 @@ def _box_argmin(x: np.ndarray, pord: np.ndarray, count: int, fr: np.ndarray, buf
 def _inverse_gap(lo: float, hi: float) -> float:
     span = hi - lo
     return 1.0 / span if span > 0 else 0.0
-
-
-@njit(cache=True, inline="always")
-def _queue_clear(p: int, pid: np.ndarray, upos: np.ndarray, qf: np.ndarray, qi: np.ndarray) -> bool:
-    """Whether the queue of next choices' answer ``p`` (pool position) is the box rule's: the queue
-    holds every front cell whose score is below its bound (the open cells above the box, which
-    its bound may not cover, are dominated and never score below their front dominators), so its
-    first entry is the choice unless another entry shares its score (a dominator would: the
-    rule's tie) or the cell is listed in ``U``."""
-    if qi[QVALID] == 0:
-        return False
-    head = qi[QHEAD]
-    if qi[QCELL + 2 * head] != pid[p] or upos[pid[p]] >= 0:
-        return False
-    return head + 1 == qi[QEND] or qf[QSC + head + 1] != qf[QSC + head]
 
 
 @njit(cache=True, inline="always")
