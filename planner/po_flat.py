@@ -189,12 +189,14 @@ FRONT_INDEX_FROM = 10**12
 #: ``astar-po`` runs on the box kernel (:mod:`planner.po_box`) while at most this many cells are
 #: open, then on the front kernel, built once from the open list (:func:`planner.po_box.open_to_front`):
 #: the planner never hands over. With the box kernel's checks through tiles and its selection
-#: through the queue of next choices on large open lists, it took 0.73 of the front kernel's time
-#: over the first 5 M expansions of the 1000x1000 goal map of ``benchmarks/bench_scale.py``, 0.878
-#: and 0.728 over expansions 20-22 M and 60-62 M, 0.35 on the 500x500 mars-like map (see
-#: :mod:`planner.po_box`, "Large open lists"). With one pass over the open list per check and per
-#: selection it had handed over at 2,048 open cells (``bench_box --until``: 3,072 took 1.54 of the
-#: front kernel's time over the first 5 M expansions). Tests hand over early to keep the front
+#: through the queue of next choices on large open lists (:mod:`planner.po_box_large`), the whole
+#: search on the 1000x1000 goal map of ``benchmarks/bench_scale.py`` took 1,576 ns per expansion
+#: against 2,184 with a hand-over at 2,048 (``benchmarks/ab_kernel.py``, lockstep, same search
+#: states), though the front kernel is ahead late in that search (1.098 over expansions 120-122 M);
+#: the 500x500 mars-like map took 0.28 of the front kernel's time (``bench_box``). With one pass
+#: over the open list per check and per selection it had handed over at 2,048 open cells
+#: (``bench_box --until``: 3,072 took 1.54 of the front kernel's time over the first 5 M
+#: expansions). Tests hand over early to keep the front
 #: kernel's hand-over exact.
 BOX_UNTIL = 1 << 62
 
@@ -220,11 +222,15 @@ class FlatSearch(SlicedSearch):
         ``astar-po`` only: the box kernel (:mod:`planner.po_box`) while at most this many cells are
         open, then the front kernel (0: the front kernel from the start); the same choices either
         way, the default is the planner's, tests vary it.
+    box_tiles_from
+        The box kernel: open cells from which its checks and descending scans go through tiles of
+        the open cells off its list ``U`` (:mod:`planner.po_box_large`); tests vary it.
     **index
         Options of the score index and its queue of next choices
         (:func:`planner.po_flat_index.new_index`: ``min_count``, ``drift``, ``per_bucket``,
-        ``window``, ``queue_from``, ``scan_window``); the defaults are the planner's (for the front rules no index
-        unless ``min_count`` is given, :data:`FRONT_INDEX_FROM`), tests vary them.
+        ``window``, ``queue_from``, ``scan_window``, ``queue_cap``: 64 for the box kernel); the
+        defaults are the planner's (for the front rules no index unless ``min_count`` is given,
+        :data:`FRONT_INDEX_FROM`), tests vary them.
     """
 
     def __init__(self, succ: np.ndarray, step: np.ndarray, h: np.ndarray, e: np.ndarray,
