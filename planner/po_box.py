@@ -127,8 +127,8 @@ def _dominator(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: in
 @njit(cache=True, inline="always")
 def _check(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, lohi: np.ndarray,
            dirty: np.ndarray, live: bool, tl: tuple) -> int:
-    """A pool cell that dominates ``v`` (-1 if none), through the tiles once they are on (the calls
-    without them pass no tiles: a called function's array arguments are copied at every call)."""
+    """A pool cell that dominates ``v`` (-1 if none), through the tiles once they are on, else one
+    pass over the pool."""
     if live:
         return _tile_dominator(v, cn, lohi, dirty, tl)
     return _dominator(v, cn, x, pid, count, lohi, dirty)

@@ -23,16 +23,16 @@ holds for every cell inside the box, a cell of ``U`` that joins the front is not
 tie at its first score, or a first cell in ``U``, goes to :func:`planner.po_box._box_argmin` (:func:`_queue_clear`).
 Measured against the front kernel on the same search states (``python -m benchmarks.ab_kernel --a .
 --b . --b-options '{"box_until": 1000000000}' --rule astar-po``, with a queue of 16 entries): 0.878
-of its time per expansion over expansions 20-22 M of the goal map, 0.728 over 60-62 M and 1.098
-over 120-122 M (the open list, 7,700 cells there, then costs more than the front kernel's front;
-64 entries, :data:`planner.po_flat_queue.BOX_QCAP`, read 0.906 of 16's at 20-22 M and 1.002 at
-100-102 M); ``python -m benchmarks.bench_box
---until 0 2048 4096 1000000000 --sizes 250 500``: the goal map's first 5 M expansions 0.73 of its
-time (1.96 with the passes, which is why the planner used to hand over to the front kernel at
-2,048 open cells, :func:`open_to_front`), the 500x500 mars-like map 0.35 (0.71-0.78). So the
-planner no longer hands over (:data:`planner.po_flat.BOX_UNTIL`). At 20 M expansions of the goal
-map the kernel's time goes to the queue's fills (27 %, a pass over the open list), the rescans of
-the pool's lost minima (13 %) and the tiles (14 %).
+of its time per expansion over expansions 20-22 M of the goal map, 0.728 over 60-62 M and 1.098 over
+120-122 M (the open list, 7,700 cells there, then costs more than the front kernel's front; 64
+entries, :data:`planner.po_flat_queue.BOX_QCAP`, read 0.906 of 16's at 20-22 M and 1.002 at 100-102
+M); ``python -m benchmarks.bench_box --until 0 2048 4096 1000000000 --sizes 250 500``: the goal
+map's first 5 M expansions 0.73 of its time (1.96 with the passes, which is why the planner used to
+hand over to the front kernel at 2,048 open cells, :func:`planner.po_box.open_to_front`), the 500x500 mars-like map
+0.35 (0.71-0.78; 0.28 once the planner stopped handing over). So the planner no longer hands over
+(:data:`planner.po_flat.BOX_UNTIL`). At 20 M expansions of the goal map the kernel's time goes to
+the queue's fills (27 %, a pass over the open list), the rescans of the pool's lost minima (13 %)
+and the tiles (14 %).
 """
 
 from __future__ import annotations
@@ -58,11 +58,13 @@ def _u_add(v: int, w: int, nxt: np.ndarray, prv: np.ndarray, upos: np.ndarray, n
     upos[v] = w
     return nu
 
+
 @njit(cache=True, inline="always")
 def _u_remove(v: int, nxt: np.ndarray, prv: np.ndarray, upos: np.ndarray, nu: int) -> int:
     _unlink(nxt, prv, v)
     upos[v] = -1
     return nu - 1
+
 
 @njit(cache=True, inline="always")
 def _alone_at_a_minimum(v: int, cn: np.ndarray, lohi: np.ndarray, dirty: np.ndarray) -> bool:
@@ -72,12 +74,14 @@ def _alone_at_a_minimum(v: int, cn: np.ndarray, lohi: np.ndarray, dirty: np.ndar
             return True
     return False
 
+
 @njit(cache=True, _nrt=False)
 def _tile_dominator(v: int, cn: np.ndarray, lohi: np.ndarray, dirty: np.ndarray, tl: tuple) -> int:
     """:func:`planner.po_box._dominator` through the tiles of the open cells off ``U`` (see :func:`_release`)."""
     if _alone_at_a_minimum(v, cn, lohi, dirty):
         return -1
     return tile_dominator(cn[v, 0], cn[v, 1], cn[v, 2], cn[v, 3], cn, tl)
+
 
 @njit(cache=True, inline="always")
 def _raise(v: int, cn: np.ndarray, hc: np.ndarray, hold: np.ndarray, stale: np.ndarray) -> None:
@@ -89,6 +93,7 @@ def _raise(v: int, cn: np.ndarray, hc: np.ndarray, hold: np.ndarray, stale: np.n
                 hc[c, k] = cn[v, k]
             hold[c] = v
             stale[c] = False
+
 
 @njit(cache=True, _nrt=False)
 def _rescan_tiles(c: int, cn: np.ndarray, hc: np.ndarray, hold: np.ndarray, nxt: np.ndarray, prv: np.ndarray,
@@ -122,6 +127,7 @@ def _rescan_tiles(c: int, cn: np.ndarray, hc: np.ndarray, hold: np.ndarray, nxt:
         tile_remove(v, cn, tl)
         nu = _u_add(v, w, nxt, prv, upos, nu, n)
 
+
 @njit(cache=True, _nrt=False)
 def _release(v: int, cn: np.ndarray, lohi: np.ndarray, dirty: np.ndarray, hc: np.ndarray, hold: np.ndarray,
              stale: np.ndarray, nxt: np.ndarray, prv: np.ndarray, upos: np.ndarray, nu: int, n: int, tl: tuple,
@@ -153,6 +159,7 @@ def _release(v: int, cn: np.ndarray, lohi: np.ndarray, dirty: np.ndarray, hc: np
             tile_add(y, cn, tl)
             nq_note(y, qi)
     return nu
+
 
 @njit(cache=True, inline="always")
 def _queue_clear(p: int, pid: np.ndarray, upos: np.ndarray, qf: np.ndarray, qi: np.ndarray) -> bool:
