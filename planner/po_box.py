@@ -76,6 +76,7 @@ from planner.po_box_large import (
     _release,
     _rescan_tiles,
     _tile_dominator,
+    _tile_fill,
     _u_add,
     _u_remove,
 )
@@ -288,11 +289,12 @@ def _inverse_gap(lo: float, hi: float) -> float:
 @njit(cache=True, inline="always")
 def _box_select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray, pos: np.ndarray, count: int,
                 lohi: np.ndarray, dirty: np.ndarray, fr: np.ndarray, hc: np.ndarray, upos: np.ndarray,
-                buf: np.ndarray, bufbits: np.ndarray, ix: tuple) -> int:
+                buf: np.ndarray, bufbits: np.ndarray, ix: tuple, cn: np.ndarray, live: bool, tl: tuple) -> int:
     """The cell ``astar-po`` expands: the pool's minima and the front's maxima normalise. From
     ``qi[QFROM]`` open cells on, the queue of next choices answers (:mod:`planner.po_flat_queue`,
-    with the ranges ``fr``), filled by a vector pass when it runs dry, as on the front kernel;
-    a tie at its first score goes to :func:`_box_argmin`."""
+    with the ranges ``fr``), filled when it runs dry by branch and bound over the tiles once they
+    hold the open cells (:func:`planner.po_box_large._tile_fill`), else by a vector pass as on the
+    front kernel; a tie at its first score goes to :func:`_box_argmin`."""
     qf, qi = ix[7], ix[9]
     if count == 1:
         nq_off(qi)
@@ -307,7 +309,9 @@ def _box_select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndar
             fr[0, c] = lohi[0, c]
             fr[1, c] = hc[c, c]
         p = _queue_select(x, pid, pord, pos, count, fr, ix)
-        if p < 0:
+        if p < 0 and live and tl[7][0] > 0:
+            p = _tile_fill(pid, pord, pos, cn, x, fr, r0, r1, r2, r3, ix[6][1], buf, qf, ix[8], qi, tl)
+        elif p < 0:
             _approx_scores(x, count, fr, r0, r1, r2, r3, buf)
             p = _scan_fill(x, pid, pord, count, fr, buf, _min_key(bufbits, count), ix[6][1], qf, ix[8], qi)
         if _queue_clear(p, pid, upos, qf, qi):
@@ -370,7 +374,7 @@ def box_slice(
                 else:
                     nu = _rescan(c, cn, x, pid, count, lohi, dirty, hc, hold, nxt, prv, upos, nu, n)
                 stale[c] = False
-        q = _box_select(x, xbits, pid, pord, pos, count, lohi, dirty, fr, hc, upos, buf, bufbits, ix)
+        q = _box_select(x, xbits, pid, pord, pos, count, lohi, dirty, fr, hc, upos, buf, bufbits, ix, cn, live, tl)
         _prefetch_around(q, width, succ, g, state)
         state[q] = 2
         m -= 1

@@ -32,7 +32,11 @@ hand over to the front kernel at 2,048 open cells, :func:`planner.po_box.open_to
 0.35 (0.71-0.78; 0.28 once the planner stopped handing over). So the planner no longer hands over
 (:data:`planner.po_flat.BOX_UNTIL`). At 20 M expansions of the goal map the kernel's time goes to
 the queue's fills (27 %, a pass over the open list), the rescans of the pool's lost minima (13 %)
-and the tiles (14 %).
+and the tiles (14 %). So the queue is filled from the tiles (:func:`_tile_fill`): counted at
+three consecutive selections at 2, 5, 20, 60, 120 and 180 M expansions (a scratch script), the
+branch and bound opens 1-6 tiles and scores 7-273 cells, against 1,980-9,849 open cells for the
+pass. Lockstep against the pass (``benchmarks/ab_kernel.py --rule astar-po``): 0.748 of its time
+per expansion over 20-22 M (median of the turns 0.706), 0.625 over 60-62 M.
 """
 
 from __future__ import annotations
@@ -41,8 +45,8 @@ import numpy as np
 from numba import njit
 
 from planner.po_flat_front import _lex_sort, _link_after, _unlink
-from planner.po_flat_pool import NCRIT
-from planner.po_flat_queue import QCELL, QEND, QHEAD, QSC, QVALID, nq_note
+from planner.po_flat_pool import FILL_CAP, NCRIT, SCORE_SLACK
+from planner.po_flat_queue import QCELL, QEND, QHEAD, QSC, QSWIN, QVALID, norm_term, nq_fill, nq_note, nq_off
 from planner.po_flat_tiles import tile_add, tile_dominator, tile_remove
 
 
@@ -174,3 +178,76 @@ def _queue_clear(p: int, pid: np.ndarray, upos: np.ndarray, qf: np.ndarray, qi: 
     if qi[QCELL + 2 * head] != pid[p] or upos[pid[p]] >= 0:
         return False
     return head + 1 == qi[QEND] or qf[QSC + head + 1] != qf[QSC + head]
+
+
+@njit(cache=True, inline="always")
+def _cell_score(v: int, cn: np.ndarray, fr: np.ndarray) -> float:
+    """Cell ``v``'s exact score with the ranges ``fr``: :func:`planner.po_flat_pool._exact_score` of
+    its pool member, read from ``cn`` (the same values, the same sum)."""
+    score = 0.0
+    for c in range(NCRIT):
+        score += norm_term(cn[v, c], fr[0, c], fr[1, c] - fr[0, c])
+    return score
+
+
+@njit(cache=True, inline="always")
+def _tile_bound(p: int, box: np.ndarray, fr: np.ndarray, r0: float, r1: float, r2: float, r3: float) -> float:
+    """A lower bound of the score of every member of the active tile at position ``p``: its lower
+    corner's weighted sum (less than :data:`SCORE_SLACK` above the smallest score in rounding)."""
+    return ((box[0, p] - fr[0, 0]) * r0 + (box[1, p] - fr[0, 1]) * r1 + (box[2, p] - fr[0, 2]) * r2
+            + (box[3, p] - fr[0, 3]) * r3)
+
+
+@njit(cache=True, _nrt=False)
+def _tile_fill(pid: np.ndarray, pord: np.ndarray, pos: np.ndarray, cn: np.ndarray, x: np.ndarray, fr: np.ndarray,
+               r0: float, r1: float, r2: float, r3: float, cand: np.ndarray, score: np.ndarray, qf: np.ndarray,
+               qx: np.ndarray, qi: np.ndarray, tl: tuple) -> int:
+    """Pool position of the selection when the queue of next choices has none, and the queue filled,
+    by branch and bound over the tiles of the open cells off ``U`` instead of a vector pass over the
+    open list (:func:`planner.po_flat_pool._scan_fill`): those cells include the whole front, so
+    the least score among them is the pool's, and every front cell within the scans' window of it.
+
+    The tile of the smallest bound (its lower corner's weighted sum) is opened first, then every
+    tile whose bound is within the window of the least score so far; the members within the window
+    are scored exactly (``cand``, ``score``: their pool positions and scores), the window narrowed
+    sixteen-fold while more than :data:`FILL_CAP` lie within it, as in the vector pass's fill."""
+    tmem, tcnt, act, box, na = tl[1], tl[2], tl[4], tl[6], tl[7][0]
+    first = 0
+    least = np.inf
+    for p in range(na):
+        b = _tile_bound(p, box, fr, r0, r1, r2, r3)
+        if b < least:
+            least = b
+            first = p
+    window = qf[QSWIN]
+    kept = 0
+    best_p = -1
+    best_score = np.inf
+    for k in range(na + 1):
+        p = first if k == 0 else k - 1
+        if k > 0 and (p == first or _tile_bound(p, box, fr, r0, r1, r2, r3) > best_score + window + SCORE_SLACK):
+            continue
+        t = act[p]
+        for j in range(tcnt[t]):
+            v = tmem[t, j]
+            sc = _cell_score(v, cn, fr)
+            if sc <= best_score + window:
+                i = pos[v]
+                cand[kept] = i
+                score[kept] = sc
+                kept += 1
+                if best_p < 0 or sc < best_score or (sc == best_score and pord[i] < pord[best_p]):
+                    best_p = i
+                    best_score = sc
+    while window > 0.0:
+        within = 0
+        for k in range(kept):
+            within += np.int64(score[k] <= best_score + window)
+        if within <= FILL_CAP:
+            break
+        window = window / 16.0 if window > 1e-7 else 0.0
+    if window > 0.0:
+        nq_fill(best_score, x, pid, pord, fr, cand, score, kept, SCORE_SLACK, window, qf, qx, qi)
+    else:
+        nq_off(qi)
+    return max(best_p, 0)

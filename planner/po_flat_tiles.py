@@ -65,16 +65,18 @@ def grid_width(succ: np.ndarray) -> int:
 TILES_FROM = 256
 
 
-def new_tiles(n: int, width: int, tiles_from: int = TILES_FROM) -> tuple:
-    """Empty tiles for ``n`` cells of a grid ``width`` cells wide; queries use them from fronts of
-    ``tiles_from`` cells on (``ti[1]``)."""
+def new_tiles(n: int, width: int, tiles_from: int = TILES_FROM, side: int = TILE) -> tuple:
+    """Empty tiles of ``side`` x ``side`` cells for ``n`` cells of a grid ``width`` cells wide;
+    queries use them from fronts of ``tiles_from`` cells on (``ti[1]``). (Tests use small sides, so
+    that their small grids span many tiles.)"""
     width = max(int(width), 1)
+    side = max(int(side), 1)
     cells = np.arange(n, dtype=np.int64)
-    cols = (width + TILE - 1) // TILE
-    tof = ((cells // width) // TILE * cols + (cells % width) // TILE).astype(np.int32)
+    cols = (width + side - 1) // side
+    tof = ((cells // width) // side * cols + (cells % width) // side).astype(np.int32)
     ntiles = int(tof.max()) + 1 if n else 1
     flags = np.zeros((2, (ntiles + 7) // 8 * 8), np.int8)
-    return (tof, np.empty((ntiles, TILE * TILE), np.int32), np.zeros(ntiles, np.int32), np.empty(n, np.int32),
+    return (tof, np.empty((ntiles, side * side), np.int32), np.zeros(ntiles, np.int32), np.empty(n, np.int32),
             np.empty(ntiles, np.int32), np.full(ntiles, -1, np.int32), np.empty((2 * NCRIT, ntiles)),
             np.array([0, tiles_from, 0], np.int64), flags, flags.view(np.int64))
 
