@@ -73,6 +73,7 @@ from planner.po_box_large import (
     _alone_at_a_minimum,
     _queue_clear,
     _raise,
+    _refresh_tiles,
     _release,
     _rescan_tiles,
     _tile_dominator,
@@ -289,7 +290,8 @@ def _inverse_gap(lo: float, hi: float) -> float:
 @njit(cache=True, inline="always")
 def _box_select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndarray, pos: np.ndarray, count: int,
                 lohi: np.ndarray, dirty: np.ndarray, fr: np.ndarray, hc: np.ndarray, upos: np.ndarray,
-                buf: np.ndarray, bufbits: np.ndarray, ix: tuple, cn: np.ndarray, live: bool, tl: tuple) -> int:
+                buf: np.ndarray, bufbits: np.ndarray, ix: tuple, cn: np.ndarray, live: bool, tl: tuple, nxt: np.ndarray,
+                tmp: np.ndarray) -> int:
     """The cell ``astar-po`` expands: the pool's minima and the front's maxima normalise. From
     ``qi[QFROM]`` open cells on, the queue of next choices answers (:mod:`planner.po_flat_queue`,
     with the ranges ``fr``), filled when it runs dry by branch and bound over the tiles once they
@@ -299,7 +301,10 @@ def _box_select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndar
     if count == 1:
         nq_off(qi)
         return pid[0]
-    _refresh(xbits, count, lohi, dirty, ix)
+    if live:
+        _refresh_tiles(cn, lohi, dirty, nxt, cn.shape[0], tl, tmp)
+    else:
+        _refresh(xbits, count, lohi, dirty, ix)
     r0, r1 = _inverse_gap(lohi[0, 0], hc[0, 0]), _inverse_gap(lohi[0, 1], hc[1, 1])
     r2, r3 = _inverse_gap(lohi[0, 2], hc[2, 2]), _inverse_gap(lohi[0, 3], hc[3, 3])
     exact = not (r0 < np.inf and r1 < np.inf and r2 < np.inf and r3 < np.inf)  # a span below 2**-1024
@@ -374,7 +379,8 @@ def box_slice(
                 else:
                     nu = _rescan(c, cn, x, pid, count, lohi, dirty, hc, hold, nxt, prv, upos, nu, n)
                 stale[c] = False
-        q = _box_select(x, xbits, pid, pord, pos, count, lohi, dirty, fr, hc, upos, buf, bufbits, ix, cn, live, tl)
+        q = _box_select(x, xbits, pid, pord, pos, count, lohi, dirty, fr, hc, upos, buf, bufbits, ix, cn, live, tl, nxt,
+                        tmp)
         _prefetch_around(q, width, succ, g, state)
         state[q] = 2
         m -= 1

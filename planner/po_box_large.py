@@ -36,7 +36,9 @@ and the tiles (14 %). So the queue is filled from the tiles (:func:`_tile_fill`)
 three consecutive selections at 2, 5, 20, 60, 120 and 180 M expansions (a scratch script), the
 branch and bound opens 1-6 tiles and scores 7-273 cells, against 1,980-9,849 open cells for the
 pass. Lockstep against the pass (``benchmarks/ab_kernel.py --rule astar-po``): 0.748 of its time
-per expansion over 20-22 M (median of the turns 0.706), 0.625 over 60-62 M.
+per expansion over 20-22 M (median of the turns 0.706), 0.625 over 60-62 M. The lost minima are
+found from the tiles too (:func:`_refresh_tiles`): 0.890 of the time with the pass over 20-22 M
+(turns 0.888), 0.847 over 60-62 M (turns 0.848).
 """
 
 from __future__ import annotations
@@ -45,7 +47,7 @@ import numpy as np
 from numba import njit
 
 from planner.po_flat_front import _lex_sort, _link_after, _unlink
-from planner.po_flat_pool import FILL_CAP, NCRIT, SCORE_SLACK
+from planner.po_flat_pool import CLEAN, FILL_CAP, NCRIT, SCORE_SLACK
 from planner.po_flat_queue import QCELL, QEND, QHEAD, QSC, QSWIN, QVALID, norm_term, nq_fill, nq_note, nq_off
 from planner.po_flat_tiles import tile_add, tile_dominator, tile_remove
 
@@ -251,3 +253,43 @@ def _tile_fill(pid: np.ndarray, pord: np.ndarray, pos: np.ndarray, cn: np.ndarra
     else:
         nq_off(qi)
     return max(best_p, 0)
+
+
+@njit(cache=True, _nrt=False)
+def _refresh_tiles(cn: np.ndarray, lohi: np.ndarray, dirty: np.ndarray, nxt: np.ndarray, n: int, tl: tuple,
+                   tmp: np.ndarray) -> None:
+    """:func:`planner.po_flat_pool._refresh` of the box kernel's pool (its minima only) from the
+    tiles instead of a pass over the open list. A criterion's minimum over the open cells is the
+    tiles' least lower corner: a cell of ``U`` is dominated by its witness, and so on down to a
+    cell off ``U``. The cells at it are those of the tiles at it and, in the lists of the cells
+    at it, the cells of ``U`` at it (a cell of ``U`` at the minimum has its witness there too),
+    and so on down their lists (``tmp``: the stack of cells whose lists are still to walk)."""
+    tmem, tcnt, act, box, na = tl[1], tl[2], tl[4], tl[6], tl[7][0]
+    for c in range(NCRIT):
+        if dirty[c] == CLEAN:
+            continue
+        low = np.inf
+        for p in range(na):
+            low = min(low, box[c, p])
+        top = 0
+        for p in range(na):
+            if box[c, p] == low:
+                t = act[p]
+                for j in range(tcnt[t]):
+                    if cn[tmem[t, j], c] == low:
+                        tmp[top] = tmem[t, j]
+                        top += 1
+        at = 0
+        while top > 0:
+            top -= 1
+            at += 1
+            head = n + tmp[top]
+            y = nxt[head]
+            while y != head:
+                if cn[y, c] == low:
+                    tmp[top] = y
+                    top += 1
+                y = nxt[y]
+        lohi[0, c] = low
+        lohi[2, c] = at
+        dirty[c] = CLEAN
