@@ -211,7 +211,8 @@ def _tile_fill(pid: np.ndarray, pord: np.ndarray, pos: np.ndarray, cn: np.ndarra
 
     The tile of the smallest bound (its lower corner's weighted sum) is opened first, then every
     tile whose bound is within the window of the least score so far; the members within the window
-    are scored exactly (``cand``, ``score``: their pool positions and scores), the window narrowed
+    are scored exactly (``cand``, ``score``: their pool positions and scores; the others screened out by
+    the weighted sum, exact to about 1e-14, against :data:`SCORE_SLACK`), the window narrowed
     sixteen-fold while more than :data:`FILL_CAP` lie within it, as in the vector pass's fill."""
     tmem, tcnt, act, box, na = tl[1], tl[2], tl[4], tl[6], tl[7][0]
     first = 0
@@ -232,6 +233,10 @@ def _tile_fill(pid: np.ndarray, pord: np.ndarray, pos: np.ndarray, cn: np.ndarra
         t = act[p]
         for j in range(tcnt[t]):
             v = tmem[t, j]
+            approx = ((cn[v, 0] - fr[0, 0]) * r0 + (cn[v, 1] - fr[0, 1]) * r1 + (cn[v, 2] - fr[0, 2]) * r2
+                      + (cn[v, 3] - fr[0, 3]) * r3)
+            if approx > best_score + window + SCORE_SLACK:  # (within 1e-14 of the exact score)
+                continue
             sc = _cell_score(v, cn, fr)
             if sc <= best_score + window:
                 i = pos[v]

@@ -141,8 +141,10 @@ def tile_add(v: int, cn: np.ndarray, tl: tuple) -> None:
 
 @njit(cache=True)
 def tile_remove(v: int, cn: np.ndarray, tl: tuple) -> None:
-    """Cell ``v`` leaves its tile; the tile's box is recomputed when ``v`` was on it, and a tile left
-    empty leaves the active list (the last active tile takes its position)."""
+    """Cell ``v`` leaves its tile; the tile's box is recomputed in each criterion where ``v`` was on
+    its edge and the box has a width (a criterion equal over the tile, such as the solar one on a
+    map without it, stays as it is), and a tile left empty leaves the active list (the last active
+    tile takes its position)."""
     tof, tmem, tcnt, tslot, act, apos, box, ti = tl[0], tl[1], tl[2], tl[3], tl[4], tl[5], tl[6], tl[7]
     t = tof[v]
     last = tcnt[t] - 1
@@ -162,19 +164,18 @@ def tile_remove(v: int, cn: np.ndarray, tl: tuple) -> None:
         apos[t] = -1
         ti[0] = q
         return
-    edge = False
     for c in range(NCRIT):
-        edge |= (cn[v, c] == box[c, p]) | (cn[v, c] == box[NCRIT + c, p])
-    if edge:
-        for c in range(NCRIT):
-            lo = cn[tmem[t, 0], c]
-            hi = lo
-            for i in range(1, last):
-                y = cn[tmem[t, i], c]
-                lo = min(lo, y)
-                hi = max(hi, y)
-            box[c, p] = lo
-            box[NCRIT + c, p] = hi
+        val = cn[v, c]
+        if box[c, p] == box[NCRIT + c, p] or (val != box[c, p] and val != box[NCRIT + c, p]):
+            continue
+        lo = cn[tmem[t, 0], c]
+        hi = lo
+        for i in range(1, last):
+            y = cn[tmem[t, i], c]
+            lo = min(lo, y)
+            hi = max(hi, y)
+        box[c, p] = lo
+        box[NCRIT + c, p] = hi
 
 
 @njit(cache=True, fastmath=_SAFE_FAST, inline="always")
