@@ -47,9 +47,9 @@ import numpy as np
 from numba import njit
 
 from planner.po_flat_front import _lex_sort, _link_after, _unlink
-from planner.po_flat_pool import CLEAN, FILL_CAP, NCRIT, SCORE_SLACK
+from planner.po_flat_pool import _SAFE_FAST, CLEAN, FILL_CAP, NCRIT, SCORE_SLACK
 from planner.po_flat_queue import QCELL, QEND, QHEAD, QSC, QSWIN, QVALID, norm_term, nq_fill, nq_note, nq_off
-from planner.po_flat_tiles import tile_add, tile_dominator, tile_remove
+from planner.po_flat_tiles import BOUND, tile_add, tile_dominator, tile_remove
 
 
 @njit(cache=True, inline="always")
@@ -192,12 +192,19 @@ def _cell_score(v: int, cn: np.ndarray, fr: np.ndarray) -> float:
     return score
 
 
-@njit(cache=True, inline="always")
-def _tile_bound(p: int, box: np.ndarray, fr: np.ndarray, r0: float, r1: float, r2: float, r3: float) -> float:
-    """A lower bound of the score of every member of the active tile at position ``p``: its lower
-    corner's weighted sum (less than :data:`SCORE_SLACK` above the smallest score in rounding)."""
-    return ((box[0, p] - fr[0, 0]) * r0 + (box[1, p] - fr[0, 1]) * r1 + (box[2, p] - fr[0, 2]) * r2
-            + (box[3, p] - fr[0, 3]) * r3)
+@njit(cache=True, fastmath=_SAFE_FAST, _nrt=False)
+def _tile_bounds(box: np.ndarray, na: int, fr: np.ndarray, r0: float, r1: float, r2: float, r3: float) -> float:
+    """A lower bound of the score of every member of each of the ``na`` active tiles, into
+    ``box[BOUND]``: its lower corner's weighted sum (less than :data:`SCORE_SLACK` above the
+    smallest score in rounding); returns the least. One vector pass (compiled apart for its fast
+    math: the exact scores must not have it)."""
+    l0, l1, l2, l3 = fr[0, 0], fr[0, 1], fr[0, 2], fr[0, 3]
+    least = np.inf
+    for p in range(na):
+        b = (box[0, p] - l0) * r0 + (box[1, p] - l1) * r1 + (box[2, p] - l2) * r2 + (box[3, p] - l3) * r3
+        box[BOUND, p] = b
+        least = min(least, b)
+    return least
 
 
 @njit(cache=True, _nrt=False)
@@ -215,20 +222,17 @@ def _tile_fill(pid: np.ndarray, pord: np.ndarray, pos: np.ndarray, cn: np.ndarra
     the weighted sum, exact to about 1e-14, against :data:`SCORE_SLACK`), the window narrowed
     sixteen-fold while more than :data:`FILL_CAP` lie within it, as in the vector pass's fill."""
     tmem, tcnt, act, box, na = tl[1], tl[2], tl[4], tl[6], tl[7][0]
+    least = _tile_bounds(box, na, fr, r0, r1, r2, r3)
     first = 0
-    least = np.inf
-    for p in range(na):
-        b = _tile_bound(p, box, fr, r0, r1, r2, r3)
-        if b < least:
-            least = b
-            first = p
+    while box[BOUND, first] != least:
+        first += 1
     window = qf[QSWIN]
     kept = 0
     best_p = -1
     best_score = np.inf
     for k in range(na + 1):
         p = first if k == 0 else k - 1
-        if k > 0 and (p == first or _tile_bound(p, box, fr, r0, r1, r2, r3) > best_score + window + SCORE_SLACK):
+        if k > 0 and (p == first or box[BOUND, p] > best_score + window + SCORE_SLACK):
             continue
         t = act[p]
         for j in range(tcnt[t]):
@@ -260,6 +264,15 @@ def _tile_fill(pid: np.ndarray, pord: np.ndarray, pos: np.ndarray, cn: np.ndarra
     return max(best_p, 0)
 
 
+@njit(cache=True, fastmath=_SAFE_FAST, _nrt=False)
+def _row_min(box: np.ndarray, c: int, na: int) -> float:
+    """The least of ``box[c, :na]``: one vector pass (compiled apart for its fast math)."""
+    low = np.inf
+    for p in range(na):
+        low = min(low, box[c, p])
+    return low
+
+
 @njit(cache=True, _nrt=False)
 def _refresh_tiles(cn: np.ndarray, lohi: np.ndarray, dirty: np.ndarray, nxt: np.ndarray, n: int, tl: tuple,
                    tmp: np.ndarray) -> None:
@@ -273,9 +286,7 @@ def _refresh_tiles(cn: np.ndarray, lohi: np.ndarray, dirty: np.ndarray, nxt: np.
     for c in range(NCRIT):
         if dirty[c] == CLEAN:
             continue
-        low = np.inf
-        for p in range(na):
-            low = min(low, box[c, p])
+        low = _row_min(box, c, na)
         top = 0
         for p in range(na):
             if box[c, p] == low:

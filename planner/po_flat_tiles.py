@@ -32,8 +32,9 @@ so the tiles change no choice of the search. The grid's width is read off the su
 State (:func:`new_tiles`): ``(tof, tmem, tcnt, tslot, act, apos, box, ti, flags, words)`` with
 ``tof[v]`` the tile of cell ``v``, ``tmem[t, :tcnt[t]]`` the member cells of tile ``t`` and
 ``tslot[v]`` the slot of ``v`` there, ``act[:ti[0]]`` the tiles with members and ``apos[t]`` the
-position of ``t`` there, ``box[:4, p]`` / ``box[4:, p]`` the exact lower / upper corner of the active
-tile at position ``p`` (columns by position, so one vector pass tests every box), ``ti[1]`` the
+position of ``t`` there, ``box[:4, p]`` / ``box[4:8, p]`` the exact lower / upper corner of the active
+tile at position ``p`` (columns by position, so one vector pass tests every box; ``box[BOUND]``
+is scratch), ``ti[1]`` the
 front size from which the tiles hold the front, ``ti[2]`` whether they do, and ``flags`` (with
 its int64 view ``words``, eight flags a word) the boxes a query has to open.
 """
@@ -48,6 +49,9 @@ from planner.po_flat_pool import _SAFE_FAST, NCRIT
 
 #: Side of a tile in cells (see the module docstring for why 32).
 TILE = 32
+#: Row of the tiles' ``box`` that holds each active tile's bound in a search over them (scratch:
+#: :func:`planner.po_box_large._tile_fill`).
+BOUND = 2 * NCRIT
 
 
 def grid_width(succ: np.ndarray) -> int:
@@ -77,7 +81,7 @@ def new_tiles(n: int, width: int, tiles_from: int = TILES_FROM, side: int = TILE
     ntiles = int(tof.max()) + 1 if n else 1
     flags = np.zeros((2, (ntiles + 7) // 8 * 8), np.int8)
     return (tof, np.empty((ntiles, side * side), np.int32), np.zeros(ntiles, np.int32), np.empty(n, np.int32),
-            np.empty(ntiles, np.int32), np.full(ntiles, -1, np.int32), np.empty((2 * NCRIT, ntiles)),
+            np.empty(ntiles, np.int32), np.full(ntiles, -1, np.int32), np.empty((BOUND + 1, ntiles)),
             np.array([0, tiles_from, 0], np.int64), flags, flags.view(np.int64))
 
 

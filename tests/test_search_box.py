@@ -131,7 +131,7 @@ def test_the_box_kernels_tiles_hold_the_open_cells_off_u() -> None:
         for p in range(ti[0]):
             cells = tmem[act[p], : tcnt[act[p]]]
             assert np.array_equal(box[:4, p], run.cn[cells].min(axis=0))
-            assert np.array_equal(box[4:, p], run.cn[cells].max(axis=0))
+            assert np.array_equal(box[4:8, p], run.cn[cells].max(axis=0))
         for c in open_cells:
             w = int(upos[c])
             if w < 0:

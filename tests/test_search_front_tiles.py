@@ -33,7 +33,7 @@ def _check_tiles(tl: tuple, cn: np.ndarray, front: set[int]) -> None:
         assert apos[t] == p
         members = cn[tmem[t, : tcnt[t]]]
         assert np.array_equal(box[:NCRIT, p], members.min(axis=0))
-        assert np.array_equal(box[NCRIT:, p], members.max(axis=0))
+        assert np.array_equal(box[NCRIT:2 * NCRIT, p], members.max(axis=0))
     assert (apos[tcnt == 0] == -1).all()
 
 
