@@ -14,7 +14,8 @@ searches reached the same state (a hash of the costs, entry orders and states of
 touched: the paper's rule makes the same choices in every version, so a difference is a bug).
 
 Run: ``python -m benchmarks.ab_kernel --a /tmp/base --b . [--rule astar-po] [--start N] [--stop N]
-[--turn N] [--a-options '{"min_count": 512}']``.
+[--turn N] [--a-options '{"min_count": 512}'] [--map mars1000]`` (``--map marsN``: the mars-like
+map of ``N`` x ``N`` cells of :mod:`benchmarks.bench_scale` instead of the goal map).
 """
 
 from __future__ import annotations
@@ -29,7 +30,16 @@ from pathlib import Path
 _WORKER = r"""
 import hashlib, json, sys, time
 sys.path.insert(0, sys.argv[1])
-from benchmarks.bench_scale import goal_search
+if sys.argv[4] == "goal":
+    from benchmarks.bench_scale import goal_search
+else:  # a mars-like map, built here: older trees' benchmarks may not know it
+    from planner.astar_po import MODE_NORM, MODE_PO, FlatSearch, kernel_inputs
+    from planner.plan import prepare
+    from planner.scenarios import mars
+    side = int(sys.argv[4][4:])
+    inputs = kernel_inputs(prepare(mars(shape=(side, side))))
+    def goal_search(rule, **options):
+        return FlatSearch(*inputs, MODE_PO if rule == "astar-po" else MODE_NORM, **options)
 goal_search(sys.argv[2]).advance(1000)  # compiled (or loaded) before the clock
 run = goal_search(sys.argv[2], **json.loads(sys.argv[3]))
 print("ready", flush=True)
@@ -49,8 +59,8 @@ for line in sys.stdin:
 class Worker:
     """One version's search in a child process, advanced on request."""
 
-    def __init__(self, root: Path, rule: str, options: str) -> None:
-        self.proc = subprocess.Popen([sys.executable, "-c", _WORKER, str(root.resolve()), rule, options],
+    def __init__(self, root: Path, rule: str, options: str, grid: str = "goal") -> None:
+        self.proc = subprocess.Popen([sys.executable, "-c", _WORKER, str(root.resolve()), rule, options, grid],
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
         if self._ask(None) != "ready":
             raise SystemExit(f"ab_kernel: the worker for {root} did not start")
@@ -87,10 +97,16 @@ def main() -> None:
     ap.add_argument("--start", type=int, default=0, help="expansions run untimed first")
     ap.add_argument("--stop", type=int, default=2_000_000)
     ap.add_argument("--turn", type=int, default=100_000, help="expansions per turn")
+    ap.add_argument("--map", default="goal",
+                    help="goal (the 1000x1000 goal map) or marsN: the mars-like map of N x N cells of "
+                         "benchmarks/bench_scale.py (its search ends sooner: keep --stop below its expansions)")
     args = ap.parse_args()
     for o in (args.a_options, args.b_options):
         json.loads(o)
-    workers = [Worker(args.a, args.rule, args.a_options), Worker(args.b, args.rule, args.b_options)]
+    if args.map != "goal" and not (args.map.startswith("mars") and args.map[4:].isdigit()):
+        raise SystemExit(f"ab_kernel: --map must be goal or marsN, got {args.map!r}")
+    workers = [Worker(args.a, args.rule, args.a_options, args.map),
+               Worker(args.b, args.rule, args.b_options, args.map)]
     try:
         if args.start:
             for w in workers:
@@ -110,7 +126,8 @@ def main() -> None:
     finally:
         for w in workers:
             w.close()
-    print(f"{args.rule}, goal map, expansions {args.start:,}-{done:,} in turns of {args.turn:,}")
+    where = "goal map" if args.map == "goal" else args.map
+    print(f"{args.rule}, {where}, expansions {args.start:,}-{done:,} in turns of {args.turn:,}")
     print(f"  A {args.a} {args.a_options}: {total[0] / span * 1e9:.0f} ns/expansion")
     print(f"  B {args.b} {args.b_options}: {total[1] / span * 1e9:.0f} ns/expansion")
     print(f"  B / A = {total[1] / total[0]:.3f} (median of {len(ratios)} turns {statistics.median(ratios):.3f})")

@@ -192,6 +192,26 @@ def _cell_score(v: int, cn: np.ndarray, fr: np.ndarray) -> float:
     return score
 
 
+#: ``ti`` slots (:func:`planner.po_flat_tiles.new_tiles`) of :func:`tiles_pay`: the moving average of
+#: the cells a fill from the tiles scored (times 16), the fills by the pass since the last by the
+#: tiles, and how many of those make it try the tiles again.
+FILL_CELLS, FILL_SKIPS, FILL_RETRIES = 3, 4, 5
+
+
+@njit(cache=True, inline="always")
+def tiles_pay(count: int, tl: tuple) -> bool:
+    """Whether the queue's next fill goes through the tiles (:func:`_tile_fill`) rather than a pass over
+    the ``count`` open cells: while the cells the fills from the tiles opened (a moving average), at
+    about 15 times a pass's cost per cell, and a bound per active tile, at 3, cost less than the pass;
+    else every ``ti[FILL_RETRIES]``-th fill (the tiles' boxes tighten and loosen as the search
+    goes). Measured in numba loops at the same search states (scratch): the fill from the tiles took
+    740-1,248 ns on the goal map at 5 and 20 M expansions against 2,518-4,244 ns for the pass, and
+    5,092-6,398 ns on the mars-like 1000x1000 map at 1-4 M against 1,863-3,315 ns, where four criteria,
+    the solar one among them, loosen the boxes."""
+    ti = tl[7]
+    return ti[FILL_SKIPS] >= ti[FILL_RETRIES] or 15 * ti[FILL_CELLS] // 16 + 3 * ti[0] < count
+
+
 @njit(cache=True, fastmath=_SAFE_FAST, _nrt=False)
 def _tile_bounds(box: np.ndarray, na: int, fr: np.ndarray, r0: float, r1: float, r2: float, r3: float) -> float:
     """A lower bound of the score of every member of each of the ``na`` active tiles, into
@@ -228,6 +248,7 @@ def _tile_fill(pid: np.ndarray, pord: np.ndarray, pos: np.ndarray, cn: np.ndarra
         first += 1
     window = qf[QSWIN]
     kept = 0
+    opened = 0
     best_p = -1
     best_score = np.inf
     for k in range(na + 1):
@@ -235,6 +256,7 @@ def _tile_fill(pid: np.ndarray, pord: np.ndarray, pos: np.ndarray, cn: np.ndarra
         if k > 0 and (p == first or box[BOUND, p] > best_score + window + SCORE_SLACK):
             continue
         t = act[p]
+        opened += tcnt[t]
         for j in range(tcnt[t]):
             v = tmem[t, j]
             approx = ((cn[v, 0] - fr[0, 0]) * r0 + (cn[v, 1] - fr[0, 1]) * r1 + (cn[v, 2] - fr[0, 2]) * r2
@@ -250,6 +272,9 @@ def _tile_fill(pid: np.ndarray, pord: np.ndarray, pos: np.ndarray, cn: np.ndarra
                 if best_p < 0 or sc < best_score or (sc == best_score and pord[i] < pord[best_p]):
                     best_p = i
                     best_score = sc
+    ti = tl[7]
+    ti[FILL_CELLS] += (16 * opened - ti[FILL_CELLS]) // 4
+    ti[FILL_SKIPS] = 0
     while window > 0.0:
         within = 0
         for k in range(kept):

@@ -85,7 +85,7 @@ from planner.po_flat_front import _front_enter, _front_leave
 from planner.po_flat_index import new_index
 from planner.po_flat_pool import NCRIT, _opened, _pool_add, _pool_remove, _prefetch_around, _relaxed, _select
 from planner.po_flat_queue import BOX_QCAP
-from planner.po_flat_tiles import TILE, TILES_FROM, grid_width, new_tiles
+from planner.po_flat_tiles import FILL_RETRY, TILE, TILES_FROM, grid_width, new_tiles
 from planner.po_reference import AT_GOAL, MODE_NORM, MODE_PO, SKIP, SlicedSearch, kernel_arrays, successor
 
 
@@ -228,6 +228,10 @@ class FlatSearch(SlicedSearch):
     tile_side
         Side of both kernels' tiles in cells (:data:`planner.po_flat_tiles.TILE`; no effect on
         results: tests use small tiles, so that their small grids span many).
+    fill_retry
+        The box kernel: fills of its queue by a pass over the open list between two tries of the
+        tiles while these do not pay (:data:`planner.po_flat_tiles.FILL_RETRY`; 0: always the
+        tiles; no effect on results, tests vary it).
     **index
         Options of the score index and its queue of next choices
         (:func:`planner.po_flat_index.new_index`: ``min_count``, ``drift``, ``per_bucket``,
@@ -239,7 +243,7 @@ class FlatSearch(SlicedSearch):
     def __init__(self, succ: np.ndarray, step: np.ndarray, h: np.ndarray, e: np.ndarray,
                  s_in: np.ndarray, use_solar: bool, start: int, goal: int, mode: int, tiles_from: int = TILES_FROM,
                  prefetch: bool = True, box_until: int = BOX_UNTIL, box_tiles_from: int = BOX_TILES_FROM,
-                 tile_side: int = TILE, **index: int) -> None:
+                 tile_side: int = TILE, fill_retry: int = FILL_RETRY, **index: int) -> None:
         n = succ.shape[0]
         width = grid_width(succ)
         self.static = (*kernel_arrays(succ, step, h, e, s_in), bool(use_solar), int(goal), int(mode),
@@ -272,7 +276,7 @@ class FlatSearch(SlicedSearch):
         self.ix = new_index(n, **index)
         # the front's tiles: made at the box kernel's hand-over (most small searches never reach it)
         self._tiles = (n, width, tiles_from, tile_side) if keep_front else (1, 1, tiles_from)
-        self._box_tiles = (n, width, max(int(box_tiles_from), 1), tile_side)
+        self._box_tiles = (n, width, max(int(box_tiles_from), 1), tile_side, int(fill_retry))
         self.tl = new_tiles(1, 1, self._box_tiles[2]) if self.box_until else new_tiles(*self._tiles)
         if self.box_until:  # the box kernel's state; its U's lists live in nxt and prv until the front kernel's
             self.box = (np.zeros((2, NCRIT)), np.zeros((NCRIT, NCRIT)), np.full(NCRIT, start, np.int64),

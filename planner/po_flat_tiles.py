@@ -35,7 +35,8 @@ State (:func:`new_tiles`): ``(tof, tmem, tcnt, tslot, act, apos, box, ti, flags,
 position of ``t`` there, ``box[:4, p]`` / ``box[4:8, p]`` the exact lower / upper corner of the active
 tile at position ``p`` (columns by position, so one vector pass tests every box; ``box[BOUND]``
 is scratch), ``ti[1]`` the
-front size from which the tiles hold the front, ``ti[2]`` whether they do, and ``flags`` (with
+front size from which the tiles hold the front, ``ti[2]`` whether they do, ``ti[3:6]`` the box
+kernel's choice of fill (:func:`planner.po_box_large.tiles_pay`), and ``flags`` (with
 its int64 view ``words``, eight flags a word) the boxes a query has to open.
 """
 
@@ -64,12 +65,16 @@ def grid_width(succ: np.ndarray) -> int:
     return int(succ[rows[0], down] - rows[0])
 
 
+#: The box kernel's queue fills by the open list's pass between two by the tiles, at most, while the
+#: tiles do not pay (:func:`planner.po_box_large.tiles_pay`; 0: always the tiles, as tests ask).
+FILL_RETRY = 32
 #: Front size from which dominance queries go through the tiles instead of one pass over the front
 #: (:mod:`planner.po_flat_front`).
 TILES_FROM = 256
 
 
-def new_tiles(n: int, width: int, tiles_from: int = TILES_FROM, side: int = TILE) -> tuple:
+def new_tiles(n: int, width: int, tiles_from: int = TILES_FROM, side: int = TILE,
+              fill_retry: int = FILL_RETRY) -> tuple:
     """Empty tiles of ``side`` x ``side`` cells for ``n`` cells of a grid ``width`` cells wide;
     queries use them from fronts of ``tiles_from`` cells on (``ti[1]``). (Tests use small sides, so
     that their small grids span many tiles.)"""
@@ -82,7 +87,7 @@ def new_tiles(n: int, width: int, tiles_from: int = TILES_FROM, side: int = TILE
     flags = np.zeros((2, (ntiles + 7) // 8 * 8), np.int8)
     return (tof, np.empty((ntiles, side * side), np.int32), np.zeros(ntiles, np.int32), np.empty(n, np.int32),
             np.empty(ntiles, np.int32), np.full(ntiles, -1, np.int32), np.empty((BOUND + 1, ntiles)),
-            np.array([0, tiles_from, 0], np.int64), flags, flags.view(np.int64))
+            np.array([0, tiles_from, 0, 0, 0, fill_retry], np.int64), flags, flags.view(np.int64))
 
 
 @njit(cache=True, inline="always")

@@ -18,15 +18,17 @@ from planner.po_reference import kernel_arrays
 #: Open-list sizes at which the searches below hand over to the front kernel (never, at once, early),
 #: from which the box kernel checks cells through its tiles (the planner's, from the start, early), and
 #: from which its selection goes through the queue of next choices (the planner's, early, with a tiny window
-#: or two entries), and with tiles of a few cells (the grids below fit in one of the planner's).
+#: or two entries), and with tiles of a few cells (the grids below fit in one of the planner's), its queue
+#: filled from them always or now and then.
 HAND_OVER = ({"box_until": 10**9}, {"box_until": 1}, {"box_until": 7},
              {"box_until": 10**9, "box_tiles_from": 1}, {"box_until": 10**9, "box_tiles_from": 6},
              {"box_until": 40, "box_tiles_from": 3},
              {"box_until": 10**9, "queue_from": 2}, {"box_until": 10**9, "box_tiles_from": 6, "queue_from": 5},
              {"box_until": 10**9, "queue_from": 2, "scan_window": 1e-9},
              {"box_until": 10**9, "queue_from": 2, "queue_cap": 2},
-             {"box_until": 10**9, "box_tiles_from": 1, "queue_from": 2, "tile_side": 3},
-             {"box_until": 10**9, "box_tiles_from": 6, "queue_from": 5, "queue_cap": 4, "tile_side": 2})
+             {"box_until": 10**9, "box_tiles_from": 1, "queue_from": 2, "tile_side": 3, "fill_retry": 0},
+             {"box_until": 10**9, "box_tiles_from": 6, "queue_from": 5, "queue_cap": 4, "tile_side": 2},
+             {"box_until": 10**9, "box_tiles_from": 4, "queue_from": 3, "tile_side": 4, "fill_retry": 3})
 
 
 @pytest.mark.parametrize("seed", range(8))
