@@ -70,7 +70,6 @@ from numba import njit
 from planner.astar import FOUND, NO_PATH, RUNNING
 from planner.bits import bits_float
 from planner.po_box_large import (
-    FILL_SKIPS,
     _alone_at_a_minimum,
     _queue_clear,
     _raise,
@@ -296,10 +295,8 @@ def _box_select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndar
                 tmp: np.ndarray) -> int:
     """The cell ``astar-po`` expands: the pool's minima and the front's maxima normalise. From
     ``qi[QFROM]`` open cells on, the queue of next choices answers (:mod:`planner.po_flat_queue`,
-    with the ranges ``fr``), filled when it runs dry by branch and bound over the tiles once they
-    hold the open cells and while that pays (:func:`planner.po_box_large.tiles_pay`,
-    :func:`planner.po_box_large._tile_fill`), else by a vector pass as on the front kernel; a tie
-    at its first score goes to :func:`_box_argmin`."""
+    ranges ``fr``), filled when it runs dry from the tiles while that pays (:func:`planner.po_box_large.tiles_pay`),
+    else by a vector pass as on the front kernel; a tie at its first score goes to :func:`_box_argmin`."""
     qf, qi = ix[7], ix[9]
     if count == 1:
         nq_off(qi)
@@ -320,7 +317,6 @@ def _box_select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndar
         if p < 0 and live and tl[7][0] > 0 and tiles_pay(count, tl):
             p = _tile_fill(pid, pord, pos, cn, x, fr, r0, r1, r2, r3, ix[6][1], buf, qf, ix[8], qi, tl)
         elif p < 0:
-            tl[7][FILL_SKIPS] += 1
             _approx_scores(x, count, fr, r0, r1, r2, r3, buf)
             p = _scan_fill(x, pid, pord, count, fr, buf, _min_key(bufbits, count), ix[6][1], qf, ix[8], qi)
         if _queue_clear(p, pid, upos, qf, qi):

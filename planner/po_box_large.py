@@ -204,12 +204,15 @@ def tiles_pay(count: int, tl: tuple) -> bool:
     the ``count`` open cells: while the cells the fills from the tiles opened (a moving average), at
     about 15 times a pass's cost per cell, and a bound per active tile, at 3, cost less than the pass;
     else every ``ti[FILL_RETRIES]``-th fill (the tiles' boxes tighten and loosen as the search
-    goes). Measured in numba loops at the same search states (scratch): the fill from the tiles took
+    goes). A fill it declines is counted (``ti[FILL_SKIPS]``). Measured in numba loops at the same search states (scratch): the fill from the tiles took
     740-1,248 ns on the goal map at 5 and 20 M expansions against 2,518-4,244 ns for the pass, and
     5,092-6,398 ns on the mars-like 1000x1000 map at 1-4 M against 1,863-3,315 ns, where four criteria,
     the solar one among them, loosen the boxes."""
     ti = tl[7]
-    return ti[FILL_SKIPS] >= ti[FILL_RETRIES] or 15 * ti[FILL_CELLS] // 16 + 3 * ti[0] < count
+    if ti[FILL_SKIPS] >= ti[FILL_RETRIES] or 15 * ti[FILL_CELLS] // 16 + 3 * ti[0] < count:
+        return True
+    ti[FILL_SKIPS] += 1  # a fill by the pass (:func:`_tile_fill` sets it back to 0)
+    return False
 
 
 @njit(cache=True, fastmath=_SAFE_FAST, _nrt=False)
