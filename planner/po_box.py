@@ -295,14 +295,15 @@ def _box_select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndar
                 tmp: np.ndarray) -> int:
     """The cell ``astar-po`` expands: the pool's minima and the front's maxima normalise. From
     ``qi[QFROM]`` open cells on, the queue of next choices answers (:mod:`planner.po_flat_queue`,
-    ranges ``fr``), filled when it runs dry from the tiles while that pays (:func:`planner.po_box_large.tiles_pay`),
-    else by a vector pass as on the front kernel; a tie at its first score goes to :func:`_box_argmin`."""
+    ranges ``fr``), filled when it runs dry from the tiles while that pays
+    (:func:`planner.po_box_large.tiles_pay`), else by a vector pass as on the front kernel; a tie at
+    its first score goes to :func:`_box_argmin`."""
     qf, qi = ix[7], ix[9]
     if count == 1:
         nq_off(qi)
         return pid[0]
     if live:
-        _refresh_tiles(cn, lohi, dirty, nxt, cn.shape[0], tl, tmp)
+        _refresh_tiles(cn, lohi, dirty, nxt, tl, tmp)
     else:
         _refresh(xbits, count, lohi, dirty, ix)
     r0, r1 = _inverse_gap(lohi[0, 0], hc[0, 0]), _inverse_gap(lohi[0, 1], hc[1, 1])
@@ -314,8 +315,8 @@ def _box_select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndar
             fr[0, c] = lohi[0, c]
             fr[1, c] = hc[c, c]
         p = _queue_select(x, pid, pord, pos, count, fr, ix)
-        if p < 0 and live and tl[7][0] > 0 and tiles_pay(count, tl):
-            p = _tile_fill(pid, pord, pos, cn, x, fr, r0, r1, r2, r3, ix[6][1], buf, qf, ix[8], qi, tl)
+        if p < 0 and live and tiles_pay(count, tl):  # (the tiles hold the front: never empty)
+            p = _tile_fill(pid, pord, pos, x, fr, r0, r1, r2, r3, ix[6][1], buf, qf, ix[8], qi, tl)
         elif p < 0:
             _approx_scores(x, count, fr, r0, r1, r2, r3, buf)
             p = _scan_fill(x, pid, pord, count, fr, buf, _min_key(bufbits, count), ix[6][1], qf, ix[8], qi)

@@ -47,8 +47,16 @@ import numpy as np
 from numba import njit
 
 from planner.po_flat_front import _lex_sort, _link_after, _unlink
-from planner.po_flat_pool import _SAFE_FAST, CLEAN, FILL_CAP, NCRIT, SCORE_SLACK
-from planner.po_flat_queue import QCELL, QEND, QHEAD, QSC, QSWIN, QVALID, norm_term, nq_fill, nq_note, nq_off
+from planner.po_flat_pool import (
+    _SAFE_FAST,
+    CLEAN,
+    NCRIT,
+    SCORE_SLACK,
+    _approx_score,
+    _exact_score,
+    _narrowed_window,
+)
+from planner.po_flat_queue import QCELL, QEND, QHEAD, QSC, QSWIN, QVALID, nq_fill, nq_note, nq_off
 from planner.po_flat_tiles import BOUND, tile_add, tile_dominator, tile_remove
 
 
@@ -182,32 +190,23 @@ def _queue_clear(p: int, pid: np.ndarray, upos: np.ndarray, qf: np.ndarray, qi: 
     return head + 1 == qi[QEND] or qf[QSC + head + 1] != qf[QSC + head]
 
 
-@njit(cache=True, inline="always")
-def _cell_score(v: int, cn: np.ndarray, fr: np.ndarray) -> float:
-    """Cell ``v``'s exact score with the ranges ``fr``: :func:`planner.po_flat_pool._exact_score` of
-    its pool member, read from ``cn`` (the same values, the same sum)."""
-    score = 0.0
-    for c in range(NCRIT):
-        score += norm_term(cn[v, c], fr[0, c], fr[1, c] - fr[0, c])
-    return score
-
-
 #: ``ti`` slots (:func:`planner.po_flat_tiles.new_tiles`) of :func:`tiles_pay`: the moving average of
-#: the cells a fill from the tiles scored (times 16), the fills by the pass since the last by the
-#: tiles, and how many of those make it try the tiles again.
+#: the cells in the tiles a fill from the tiles opened (times 16), the fills by the pass since the
+#: last by the tiles, and how many of those make it try the tiles again.
 FILL_CELLS, FILL_SKIPS, FILL_RETRIES = 3, 4, 5
 
 
 @njit(cache=True, inline="always")
 def tiles_pay(count: int, tl: tuple) -> bool:
-    """Whether the queue's next fill goes through the tiles (:func:`_tile_fill`) rather than a pass over
-    the ``count`` open cells: while the cells the fills from the tiles opened (a moving average), at
-    about 15 times a pass's cost per cell, and a bound per active tile, at 3, cost less than the pass;
-    else every ``ti[FILL_RETRIES]``-th fill (the tiles' boxes tighten and loosen as the search
-    goes). A fill it declines is counted (``ti[FILL_SKIPS]``). Measured in numba loops at the same search states (scratch): the fill from the tiles took
-    740-1,248 ns on the goal map at 5 and 20 M expansions against 2,518-4,244 ns for the pass, and
-    5,092-6,398 ns on the mars-like 1000x1000 map at 1-4 M against 1,863-3,315 ns, where four criteria,
-    the solar one among them, loosen the boxes."""
+    """Whether the queue's next fill goes through the tiles (:func:`_tile_fill`) rather than a pass
+    over the ``count`` open cells: while the cells of the tiles those fills opened (a moving
+    average), at about 15 times a pass's cost per cell, and a bound per active tile, at 3, cost
+    less than the pass; else every ``ti[FILL_RETRIES]``-th fill (the tiles' boxes tighten and
+    loosen as the search goes). A fill it declines is counted (``ti[FILL_SKIPS]``). The weights
+    come from numba loops at the same search states (scratch): a fill from the tiles took
+    740-1,248 ns on the goal map at 5 and 20 M expansions against 2,518-4,244 ns for the pass,
+    and 5,092-6,398 ns on the mars-like 1000x1000 map at 1-4 M against 1,863-3,315 ns, where four
+    criteria, the solar one among them, loosen the boxes."""
     ti = tl[7]
     if ti[FILL_SKIPS] >= ti[FILL_RETRIES] or 15 * ti[FILL_CELLS] // 16 + 3 * ti[0] < count:
         return True
@@ -224,16 +223,16 @@ def _tile_bounds(box: np.ndarray, na: int, fr: np.ndarray, r0: float, r1: float,
     l0, l1, l2, l3 = fr[0, 0], fr[0, 1], fr[0, 2], fr[0, 3]
     least = np.inf
     for p in range(na):
-        b = (box[0, p] - l0) * r0 + (box[1, p] - l1) * r1 + (box[2, p] - l2) * r2 + (box[3, p] - l3) * r3
+        b = _approx_score(box, p, l0, l1, l2, l3, r0, r1, r2, r3)  # (the box's rows 0-3: its lower corner)
         box[BOUND, p] = b
         least = min(least, b)
     return least
 
 
 @njit(cache=True, _nrt=False)
-def _tile_fill(pid: np.ndarray, pord: np.ndarray, pos: np.ndarray, cn: np.ndarray, x: np.ndarray, fr: np.ndarray,
-               r0: float, r1: float, r2: float, r3: float, cand: np.ndarray, score: np.ndarray, qf: np.ndarray,
-               qx: np.ndarray, qi: np.ndarray, tl: tuple) -> int:
+def _tile_fill(pid: np.ndarray, pord: np.ndarray, pos: np.ndarray, x: np.ndarray, fr: np.ndarray, r0: float,
+               r1: float, r2: float, r3: float, cand: np.ndarray, score: np.ndarray, qf: np.ndarray, qx: np.ndarray,
+               qi: np.ndarray, tl: tuple) -> int:
     """Pool position of the selection when the queue of next choices has none, and the queue filled,
     by branch and bound over the tiles of the open cells off ``U`` instead of a vector pass over the
     open list (:func:`planner.po_flat_pool._scan_fill`): those cells include the whole front, so
@@ -243,7 +242,8 @@ def _tile_fill(pid: np.ndarray, pord: np.ndarray, pos: np.ndarray, cn: np.ndarra
     tile whose bound is within the window of the least score so far; the members within the window
     are scored exactly (``cand``, ``score``: their pool positions and scores; the others screened out by
     the weighted sum, exact to about 1e-14, against :data:`SCORE_SLACK`), the window narrowed
-    sixteen-fold while more than :data:`FILL_CAP` lie within it, as in the vector pass's fill."""
+    sixteen-fold while more than :data:`planner.po_flat_pool.FILL_CAP` lie within it, as in the vector
+    pass's fill (:func:`planner.po_flat_pool._narrowed_window`)."""
     tmem, tcnt, act, box, na = tl[1], tl[2], tl[4], tl[6], tl[7][0]
     least = _tile_bounds(box, na, fr, r0, r1, r2, r3)
     first = 0
@@ -261,14 +261,12 @@ def _tile_fill(pid: np.ndarray, pord: np.ndarray, pos: np.ndarray, cn: np.ndarra
         t = act[p]
         opened += tcnt[t]
         for j in range(tcnt[t]):
-            v = tmem[t, j]
-            approx = ((cn[v, 0] - fr[0, 0]) * r0 + (cn[v, 1] - fr[0, 1]) * r1 + (cn[v, 2] - fr[0, 2]) * r2
-                      + (cn[v, 3] - fr[0, 3]) * r3)
+            i = pos[tmem[t, j]]
+            approx = _approx_score(x, i, fr[0, 0], fr[0, 1], fr[0, 2], fr[0, 3], r0, r1, r2, r3)
             if approx > best_score + window + SCORE_SLACK:  # (within 1e-14 of the exact score)
                 continue
-            sc = _cell_score(v, cn, fr)
+            sc = _exact_score(x, i, fr)
             if sc <= best_score + window:
-                i = pos[v]
                 cand[kept] = i
                 score[kept] = sc
                 kept += 1
@@ -278,13 +276,7 @@ def _tile_fill(pid: np.ndarray, pord: np.ndarray, pos: np.ndarray, cn: np.ndarra
     ti = tl[7]
     ti[FILL_CELLS] += (16 * opened - ti[FILL_CELLS]) // 4
     ti[FILL_SKIPS] = 0
-    while window > 0.0:
-        within = 0
-        for k in range(kept):
-            within += np.int64(score[k] <= best_score + window)
-        if within <= FILL_CAP:
-            break
-        window = window / 16.0 if window > 1e-7 else 0.0
+    window = _narrowed_window(score, kept, best_score, window)
     if window > 0.0:
         nq_fill(best_score, x, pid, pord, fr, cand, score, kept, SCORE_SLACK, window, qf, qx, qi)
     else:
@@ -302,7 +294,7 @@ def _row_min(box: np.ndarray, c: int, na: int) -> float:
 
 
 @njit(cache=True, _nrt=False)
-def _refresh_tiles(cn: np.ndarray, lohi: np.ndarray, dirty: np.ndarray, nxt: np.ndarray, n: int, tl: tuple,
+def _refresh_tiles(cn: np.ndarray, lohi: np.ndarray, dirty: np.ndarray, nxt: np.ndarray, tl: tuple,
                    tmp: np.ndarray) -> None:
     """:func:`planner.po_flat_pool._refresh` of the box kernel's pool (its minima only) from the
     tiles instead of a pass over the open list. A criterion's minimum over the open cells is the
@@ -311,6 +303,7 @@ def _refresh_tiles(cn: np.ndarray, lohi: np.ndarray, dirty: np.ndarray, nxt: np.
     at it, the cells of ``U`` at it (a cell of ``U`` at the minimum has its witness there too),
     and so on down their lists (``tmp``: the stack of cells whose lists are still to walk)."""
     tmem, tcnt, act, box, na = tl[1], tl[2], tl[4], tl[6], tl[7][0]
+    n = cn.shape[0]  # (the lists' sentinels: n + cell)
     for c in range(NCRIT):
         if dirty[c] == CLEAN:
             continue

@@ -256,6 +256,15 @@ def _index_select(x: np.ndarray, pid: np.ndarray, pord: np.ndarray, pos: np.ndar
 FILL_CAP = 64
 
 
+@njit(cache=True, inline="always")
+def _narrowed_window(buf: np.ndarray, count: int, floor: float, window: float) -> float:
+    """``window`` narrowed sixteen-fold while more than :data:`FILL_CAP` of the ``count`` scores in
+    ``buf`` lie within it of ``floor`` (down to 0: none but the smallest kept)."""
+    while window > 0.0 and _count_at_most(buf, count, floor + window) > FILL_CAP:
+        window = window / 16.0 if window > 1e-7 else 0.0
+    return window
+
+
 @njit(cache=True, _nrt=False)  # called, not inlined: see "Compile time" in planner.po_flat
 def _scan_fill(x: np.ndarray, pid: np.ndarray, pord: np.ndarray, count: int, lohi: np.ndarray, buf: np.ndarray,
                k1: int, cand: np.ndarray, qf: np.ndarray, qx: np.ndarray, qi: np.ndarray) -> int:
@@ -269,9 +278,7 @@ def _scan_fill(x: np.ndarray, pid: np.ndarray, pord: np.ndarray, count: int, loh
     holds fewer, and ends sooner), down to none (the members that can be the smallest only).
     """
     floor = bits_float(k1 & ~_INDEX_MASK) + KEY_ROUNDING + SCORE_SLACK
-    window = qf[QSWIN]
-    while window > 0.0 and _count_at_most(buf, count, floor + window) > FILL_CAP:
-        window = window / 16.0 if window > 1e-7 else 0.0
+    window = _narrowed_window(buf, count, floor, qf[QSWIN])
     limit = floor + window
     kept = 0
     best_p = -1

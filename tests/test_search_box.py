@@ -113,15 +113,34 @@ def test_the_planner_runs_astar_po_on_the_box_kernel_and_astar_norm_never() -> N
     assert FlatSearch(*args, MODE_NORM).box_until == 0
 
 
-def test_the_box_kernels_tiles_hold_the_open_cells_off_u() -> None:
-    """With its tiles on, at every expansion of a search: the tiles' members are exactly the open
-    cells not listed in ``U``, each tile's box is its members' exact bounds, and every cell of ``U``
-    sits in the list of an open witness that dominates it."""
-    problem = prepare(random_scenario(24, 24, 11, 0.15), corner_cutting=False)
-    args = kernel_inputs(problem)
+def _coarse_grid(seed: int, rows: int = 14, cols: int = 14) -> tuple:
+    """Kernel inputs of a grid with small integer criteria (exact ties everywhere), solar on."""
+    rng = np.random.default_rng(seed)
+    free = rng.random((rows, cols)) > 0.15
+    free[0, 0] = free[-1, -1] = True
+    n = rows * cols
+    h = rng.integers(0, 4, n).astype(float)
+    e = rng.integers(0, 3, n).astype(float)
+    s_in = rng.integers(0, 3, (n, 8)).astype(float)
+    return (*kernel_arrays(neighbour_table(free), np.ones(8), h, e, s_in), True, 0, n - 1)
+
+
+@pytest.mark.parametrize("case", ["random", *range(6)])
+def test_the_box_kernels_tiles_hold_the_open_cells_off_u(case: str | int) -> None:
+    """With its tiles on (4x4 or 2x2 cells), at every expansion of a search: the tiles' members are
+    exactly the open cells not listed in ``U``, each tile's box is its members' exact bounds, every
+    cell of ``U`` sits in the list of an open witness that dominates it, and each criterion's
+    minimum the pool keeps clean (found again from the tiles when lost) is the open cells' with its
+    count. The coarse grids' ties put cells of ``U`` at a minimum (not counting them fails here)."""
+    if case == "random":
+        args = kernel_inputs(prepare(random_scenario(24, 24, 11, 0.15), corner_cutting=False))
+        run = FlatSearch(*args, MODE_PO, box_until=10**9, box_tiles_from=4, tile_side=4)
+    else:
+        args = _coarse_grid(int(case))
+        run = FlatSearch(*args, MODE_PO, box_until=10**9, box_tiles_from=2, tile_side=2)
     n = args[0].shape[0]
-    run = FlatSearch(*args, MODE_PO, box_until=10**9, box_tiles_from=4)
     listed_seen = 0
+    minima_checked = 0
     while not run.advance(1)[0]:
         tof, tmem, tcnt, _, act, _, box, ti = run.tl[:8]
         if ti[2] == 0:
@@ -134,6 +153,12 @@ def test_the_box_kernels_tiles_hold_the_open_cells_off_u() -> None:
             cells = tmem[act[p], : tcnt[act[p]]]
             assert np.array_equal(box[:4, p], run.cn[cells].min(axis=0))
             assert np.array_equal(box[4:8, p], run.cn[cells].max(axis=0))
+        crit = run.cn[sorted(open_cells)]
+        for c in range(4):
+            if run.dirty[c] == 0:  # CLEAN
+                minima_checked += 1
+                assert run.lohi[0, c] == crit[:, c].min()
+                assert run.lohi[2, c] == np.count_nonzero(crit[:, c] == crit[:, c].min())
         for c in open_cells:
             w = int(upos[c])
             if w < 0:
@@ -145,4 +170,5 @@ def test_the_box_kernels_tiles_hold_the_open_cells_off_u() -> None:
             while y != n + w and y != c:
                 y = run.nxt[y]
             assert y == c
-    assert listed_seen > 0 and run.tl[0].shape[0] == n
+    assert minima_checked > 0 and run.tl[0].shape[0] == n and run.tl[7][0] > 1
+    assert listed_seen > 0 or case != "random"
