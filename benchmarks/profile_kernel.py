@@ -4,8 +4,9 @@ the kernel's machine code.
 numba's compiled code has no symbols ``perf`` can read, and the kernel inlines every helper into
 one function of about 60 kB, so a per-function profile says nothing. Here a worker process runs
 ``astar-norm`` or ``astar-po`` on the 1000x1000 goal map of :mod:`benchmarks.bench_scale` (untimed
-to ``--start`` expansions first), writes the bytes of :func:`planner.po_flat.flat_slice` from
-the entry point numba reports, and keeps searching while ``perf record -p`` samples it (a
+to ``--start`` expansions first), writes the bytes of :func:`planner.po_flat.flat_slice` (or, with
+``--kernel box``, of ``astar-po``'s box kernel :func:`planner.po_box.box_slice`, the planner's)
+from the entry point numba reports, and keeps searching while ``perf record -p`` samples it (a
 software clock: no hardware counters are needed). The samples that fall inside the kernel are
 grouped into hot blocks (runs of sampled instructions less than ``--gap`` bytes apart) and
 printed with their share and their hottest instructions, disassembled by ``objdump``. The
@@ -15,7 +16,8 @@ on loads of ``bf``.
 
 Needs ``perf`` (Debian: linux-perf) and ``objdump`` (binutils); without them it says so and exits 2.
 
-Run: ``python -m benchmarks.profile_kernel [--rule astar-po] [--start N] [--seconds S] [--top K]``.
+Run: ``python -m benchmarks.profile_kernel [--rule astar-po] [--kernel box] [--start N] [--seconds S]
+[--top K]``.
 """
 
 from __future__ import annotations
@@ -34,12 +36,15 @@ _WORKER = r"""
 import ctypes, sys
 from benchmarks.bench_scale import goal_search
 from planner.astar import RUNNING
+from planner.po_box import box_slice
 from planner.po_flat import flat_slice
-run = goal_search(sys.argv[1], box_until=0)  # astar-po on the front kernel (flat_slice), not the box kernel
+box = sys.argv[5] == "box"  # astar-po on the box kernel (box_slice, the planner's), else on flat_slice
+run = goal_search(sys.argv[1]) if box else goal_search(sys.argv[1], box_until=0)
 run.advance(max(int(sys.argv[2]), 1000))  # untimed to --start first
-if not flat_slice.overloads:
-    sys.exit("the search has not reached the flat kernel yet: raise --start")
-cres = list(flat_slice.overloads.values())[-1]
+kernel = box_slice if box else flat_slice
+if not kernel.overloads:
+    sys.exit("the search has not reached the kernel yet: raise --start")
+cres = list(kernel.overloads.values())[-1]
 addr = cres.library.get_pointer_to_function(cres.fndesc.llvm_func_name)
 with open(sys.argv[3], "wb") as fh:
     fh.write(ctypes.string_at(addr, int(sys.argv[4])))
@@ -48,7 +53,10 @@ while run.status == RUNNING:  # until killed, or the search ends
     run.advance(200_000)
 """
 
-#: Bytes of the kernel written out (it is about 60 kB; samples past this are counted as outside).
+#: Bytes of the kernel written out (``flat_slice`` is about 60 kB; samples past this are counted as
+#: outside). numba links the helpers a kernel calls into its own code: ``box_slice``'s called helpers
+#: (the tiles' fill, refresh, dominance, removal) sit in these bytes too, and their blocks are counted
+#: as the kernel's.
 CODE_BYTES = 1 << 18
 
 
@@ -105,17 +113,21 @@ def main() -> None:
     """Sample the worker's search and print the hot blocks."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--rule", choices=["astar-norm", "astar-po"], default="astar-norm")
+    ap.add_argument("--kernel", choices=["flat", "box"], default="flat",
+                    help="box: astar-po's box kernel (planner.po_box.box_slice, the planner's); flat: flat_slice")
     ap.add_argument("--start", type=int, default=10_000_000, help="expansions run before sampling")
     ap.add_argument("--seconds", type=float, default=8.0, help="seconds sampled")
     ap.add_argument("--top", type=int, default=12, help="hot blocks printed")
     ap.add_argument("--gap", type=int, default=96, help="bytes between two sampled instructions of a block")
     args = ap.parse_args()
+    if args.kernel == "box" and args.rule != "astar-po":
+        raise SystemExit("profile_kernel: the box kernel is astar-po's")
     perf, objdump = _need("perf"), _need("objdump")
     with tempfile.TemporaryDirectory() as tmp:
-        code, data = Path(tmp) / "flat_slice.bin", Path(tmp) / "perf.data"
+        code, data = Path(tmp) / "kernel.bin", Path(tmp) / "perf.data"
         root = Path(__file__).resolve().parent.parent
         worker = subprocess.Popen([sys.executable, "-c", _WORKER, args.rule, str(args.start), str(code),
-                                   str(CODE_BYTES)], stdout=subprocess.PIPE, text=True, cwd=root)
+                                   str(CODE_BYTES), args.kernel], stdout=subprocess.PIPE, text=True, cwd=root)
         try:
             line = worker.stdout.readline() if worker.stdout else ""
             if not line.strip().isdigit():
@@ -138,7 +150,7 @@ def main() -> None:
                              capture_output=True, text=True, check=True).stdout
     text = {int(m.group(1), 16): m.group(2).split("\t")[-1].strip()
             for m in re.finditer(r"^\s+([0-9a-f]+):\t(.*)$", asm, re.M)}
-    print(f"{args.rule}, goal map, from {args.start:,} expansions: {len(ips):,} samples, "
+    print(f"{args.rule} ({args.kernel} kernel), goal map, from {args.start:,} expansions: {len(ips):,} samples, "
           f"{outside:,} outside the kernel")
     for b in hot_blocks(counts, args.gap)[: args.top]:
         print(f"  {b.first:6x}-{b.last:6x}  {b.samples / total * 100:5.1f} %")

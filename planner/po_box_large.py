@@ -200,15 +200,16 @@ FILL_CELLS, FILL_SKIPS, FILL_RETRIES = 3, 4, 5
 def tiles_pay(count: int, tl: tuple) -> bool:
     """Whether the queue's next fill goes through the tiles (:func:`_tile_fill`) rather than a pass
     over the ``count`` open cells: while the cells of the tiles those fills opened (a moving
-    average), at about 15 times a pass's cost per cell, and a bound per active tile, at 3, cost
-    less than the pass; else every ``ti[FILL_RETRIES]``-th fill (the tiles' boxes tighten and
-    loosen as the search goes). A fill it declines is counted (``ti[FILL_SKIPS]``). The weights
-    come from numba loops at the same search states (scratch): a fill from the tiles took
-    740-1,248 ns on the goal map at 5 and 20 M expansions against 2,518-4,244 ns for the pass,
-    and 5,092-6,398 ns on the mars-like 1000x1000 map at 1-4 M against 1,863-3,315 ns, where four
-    criteria, the solar one among them, loosen the boxes."""
+    average), at twice a pass's cost per cell, and a bound per active tile, at 3, cost less than
+    the pass; else every ``ti[FILL_RETRIES]``-th fill (the tiles' boxes tighten and loosen as the
+    search goes). A fill it declines is counted (``ti[FILL_SKIPS]``). The weight per cell is the
+    lockstep's (``benchmarks/ab_kernel.py``, against 15, which warm numba loops at fixed states
+    had suggested: they timed the pass at half its cost inside the search): 2 took ``astar-po`` to
+    0.88-0.97 of its time on the goal map (5-7, 20-22, 60-62 M expansions) and to 0.83-0.93 on
+    the mars-like 1000x1000 map (1-3 and 3-5 M; the same tree against itself read 1.04); 1 read
+    1.06 there, 5 0.91-1.00. The weight per tile, 3 or 1, read the same."""
     ti = tl[7]
-    if ti[FILL_SKIPS] >= ti[FILL_RETRIES] or 15 * ti[FILL_CELLS] // 16 + 3 * ti[0] < count:
+    if ti[FILL_SKIPS] >= ti[FILL_RETRIES] or 2 * ti[FILL_CELLS] // 16 + 3 * ti[0] < count:
         return True
     ti[FILL_SKIPS] += 1  # a fill by the pass (:func:`_tile_fill` sets it back to 0)
     return False
