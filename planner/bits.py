@@ -1,14 +1,25 @@
 """Bit casts between a double and a signed 64-bit integer, and a cache prefetch, for compiled code
-(LLVM bitcasts and ``llvm.prefetch``).
+(LLVM bitcasts and ``llvm.prefetch``), and the least and greatest of a row of doubles through
+their order keys.
 
 Non-negative doubles order as their bits do, which lets the search kernels compare and pack them
-as integers (:mod:`planner.astar`, :mod:`planner.po_flat_pool`)."""
+as integers (:mod:`planner.astar`, :mod:`planner.po_flat_pool`); every double orders as its key
+(:func:`order_key`). numba compiles a ``min`` or ``max`` reduction over doubles to a scalar loop,
+fast math or not; over the keys it vectorises: 21-23 ns against 118-121 ns for 295 doubles here
+(a scratch loop, with ``np.min`` as slow as the plain loop)."""
 
 from __future__ import annotations
 
+import numpy as np
 from llvmlite import ir
-from numba import types
+from numba import njit, types
 from numba.extending import intrinsic
+
+#: Bits of ``+inf`` as a signed 64-bit integer (the largest key of a non-negative double, and its key).
+INF_BITS = 0x7FF0000000000000
+_SIGN_FLIP = 0x7FFFFFFFFFFFFFFF
+#: The key of ``-inf`` (:func:`order_key`).
+NEG_INF_KEY = -INF_BITS - 1
 
 
 @intrinsic
@@ -51,3 +62,31 @@ def prefetch(typingctx, a, i):  # noqa: ANN001, ANN201, ARG001
         return context.get_dummy_value()
 
     return sig, codegen
+
+
+
+@njit(cache=True, inline="always")
+def order_key(b: int) -> int:
+    """Order-preserving map of a double's bits to a signed integer (an involution: the key's key is
+    the bits). ``-0.0`` keys just below ``+0.0``."""
+    return b ^ ((b >> 63) & _SIGN_FLIP)
+
+
+@njit(cache=True, inline="always")
+def least(bits: np.ndarray, r: int, count: int) -> float:
+    """The least of the first ``count`` doubles of row ``r`` (``+inf`` if none); ``bits`` is the int64
+    view of their array. One vector pass over the keys (see the module docstring)."""
+    lo = np.int64(INF_BITS)
+    for i in range(count):
+        lo = min(order_key(bits[r, i]), lo)
+    return bits_float(order_key(lo))
+
+
+@njit(cache=True, inline="always")
+def greatest_below(x: np.ndarray, bits: np.ndarray, r: int, count: int, bound: float) -> float:
+    """The greatest of the first ``count`` doubles of row ``r`` of ``x`` that are below ``bound``
+    (``-inf`` if none); ``bits`` is the int64 view of ``x``. One vector pass over the keys."""
+    top = np.int64(NEG_INF_KEY)
+    for i in range(count):
+        top = max(top, order_key(bits[r, i]) if x[r, i] < bound else np.int64(NEG_INF_KEY))
+    return bits_float(order_key(top))

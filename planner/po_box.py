@@ -68,7 +68,7 @@ import numpy as np
 from numba import njit
 
 from planner.astar import FOUND, NO_PATH, RUNNING
-from planner.bits import bits_float
+from planner.bits import bits_float, greatest_below
 from planner.po_box_large import (
     _alone_at_a_minimum,
     _queue_clear,
@@ -137,16 +137,6 @@ def _check(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, l
     return _dominator(v, cn, x, pid, count, lohi, dirty)
 
 
-@njit(cache=True, inline="always")  # no fast math: -inf is its sentinel
-def _top_below(x: np.ndarray, c: int, count: int, bound: float) -> float:
-    """The largest ``x_c`` below ``bound`` (``-inf`` if none): one vector pass."""
-    top = -np.inf
-    for i in range(count):
-        v = x[c, i]
-        top = max(top, v if v < bound else -np.inf)
-    return top
-
-
 @njit(cache=True, inline="always")
 def _first_at(x: np.ndarray, c: int, start: int, count: int, value: float) -> int:
     """The first position from ``start`` with ``x_c == value`` (``count`` if none): one vector pass."""
@@ -165,8 +155,9 @@ def _rescan(c: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, 
     unchecked (their witnesses are open: a leaving witness has its cells checked again). Returns
     ``U``'s size."""
     bound = np.inf
+    xbits = x.view(np.int64)
     while True:
-        top = _top_below(x, c, count, bound)
+        top = greatest_below(x, xbits, c, count, bound)  # the largest x_c below bound
         if top == -np.inf:  # an empty pool
             hold[c] = -1
             return nu

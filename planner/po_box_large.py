@@ -46,6 +46,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from planner.bits import greatest_below, least
 from planner.po_flat_front import _lex_sort, _link_after, _unlink
 from planner.po_flat_pool import (
     _SAFE_FAST,
@@ -121,9 +122,7 @@ def _rescan_tiles(c: int, cn: np.ndarray, hc: np.ndarray, hold: np.ndarray, nxt:
         if na == 0:  # an empty pool
             hold[c] = -1
             return nu
-        top = box[NCRIT + c, 0]
-        for p in range(1, na):
-            top = max(top, box[NCRIT + c, p])
+        top = greatest_below(box, box.view(np.int64), NCRIT + c, na, np.inf)
         p = 0
         while box[NCRIT + c, p] != top:
             p += 1
@@ -220,14 +219,12 @@ def _tile_bounds(box: np.ndarray, na: int, fr: np.ndarray, r0: float, r1: float,
     """A lower bound of the score of every member of each of the ``na`` active tiles, into
     ``box[BOUND]``: its lower corner's weighted sum (less than :data:`SCORE_SLACK` above the
     smallest score in rounding); returns the least. One vector pass (compiled apart for its fast
-    math: the exact scores must not have it)."""
+    math: the exact scores must not have it), and the least through the keys
+    (:func:`planner.bits.least`)."""
     l0, l1, l2, l3 = fr[0, 0], fr[0, 1], fr[0, 2], fr[0, 3]
-    least = np.inf
     for p in range(na):
-        b = _approx_score(box, p, l0, l1, l2, l3, r0, r1, r2, r3)  # (the box's rows 0-3: its lower corner)
-        box[BOUND, p] = b
-        least = min(least, b)
-    return least
+        box[BOUND, p] = _approx_score(box, p, l0, l1, l2, l3, r0, r1, r2, r3)  # (rows 0-3: the lower corner)
+    return least(box.view(np.int64), BOUND, na)
 
 
 @njit(cache=True, _nrt=False)
@@ -285,15 +282,6 @@ def _tile_fill(pid: np.ndarray, pord: np.ndarray, pos: np.ndarray, x: np.ndarray
     return max(best_p, 0)
 
 
-@njit(cache=True, fastmath=_SAFE_FAST, _nrt=False)
-def _row_min(box: np.ndarray, c: int, na: int) -> float:
-    """The least of ``box[c, :na]``: one vector pass (compiled apart for its fast math)."""
-    low = np.inf
-    for p in range(na):
-        low = min(low, box[c, p])
-    return low
-
-
 @njit(cache=True, _nrt=False)
 def _refresh_tiles(cn: np.ndarray, lohi: np.ndarray, dirty: np.ndarray, nxt: np.ndarray, tl: tuple,
                    tmp: np.ndarray) -> None:
@@ -304,11 +292,12 @@ def _refresh_tiles(cn: np.ndarray, lohi: np.ndarray, dirty: np.ndarray, nxt: np.
     at it, the cells of ``U`` at it (a cell of ``U`` at the minimum has its witness there too),
     and so on down their lists (``tmp``: the stack of cells whose lists are still to walk)."""
     tmem, tcnt, act, box, na = tl[1], tl[2], tl[4], tl[6], tl[7][0]
+    bits = box.view(np.int64)
     n = cn.shape[0]  # (the lists' sentinels: n + cell)
     for c in range(NCRIT):
         if dirty[c] == CLEAN:
             continue
-        low = _row_min(box, c, na)
+        low = least(bits, c, na)
         top = 0
         for p in range(na):
             if box[c, p] == low:

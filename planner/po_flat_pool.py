@@ -8,7 +8,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from planner.bits import bits_float, prefetch
+from planner.bits import INF_BITS, bits_float, prefetch
+from planner.bits import order_key as _okey
 from planner.po_flat_index import CRIT, VALID, ix_insert, ix_move, ix_ready, ix_remove
 from planner.po_flat_index_query import ix_candidates, ix_range
 from planner.po_flat_queue import (
@@ -44,20 +45,11 @@ INDEX_BITS = 20
 _INDEX_MASK = (1 << INDEX_BITS) - 1
 #: Largest amount a key rounds a score (in [0, 4]) down: ``2**INDEX_BITS`` ulps of 4.
 KEY_ROUNDING = 2.0**INDEX_BITS * 2.0**-50
-#: Bits of ``+inf`` as a signed 64-bit integer (the largest key of a non-negative double).
-INF_BITS = 0x7FF0000000000000
-_SIGN_FLIP = 0x7FFFFFFFFFFFFFFF
 #: Fast-math flags that let the scans vectorise without changing what they compute here: no NaN or
 #: inf among the criteria, and no re-association (each term keeps its ``(x - lo) * r`` form).
 _SAFE_FAST = {"nnan", "ninf", "nsz", "contract"}
 #: ``dirty`` states of a column (:func:`_pool_add`, :func:`_pool_remove`, :func:`_refresh`).
 CLEAN, LOW_LOST, RANGE_LOST = 0, 1, 2
-
-
-@njit(cache=True, inline="always")
-def _okey(b: int) -> int:
-    """Order-preserving map of a double's bits to a signed integer (an involution)."""
-    return b ^ ((b >> 63) & _SIGN_FLIP)
 
 
 @njit(cache=True, _nrt=False)  # called, not inlined: see "Compile time" in planner.po_flat
