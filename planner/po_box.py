@@ -294,7 +294,8 @@ def _box_select(x: np.ndarray, xbits: np.ndarray, pid: np.ndarray, pord: np.ndar
         nq_off(qi)
         return pid[0]
     if live:
-        _refresh_tiles(cn, lohi, dirty, nxt, tl, tmp)
+        if dirty[0] | dirty[1] | dirty[2] | dirty[3]:  # (a call passes the tiles' arrays: only when needed)
+            _refresh_tiles(cn, lohi, dirty, nxt, tl, tmp)
     else:
         _refresh(xbits, count, lohi, dirty, ix)
     r0, r1 = _inverse_gap(lohi[0, 0], hc[0, 0]), _inverse_gap(lohi[0, 1], hc[1, 1])
