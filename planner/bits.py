@@ -64,7 +64,6 @@ def prefetch(typingctx, a, i):  # noqa: ANN001, ANN201, ARG001
     return sig, codegen
 
 
-
 @njit(cache=True, inline="always")
 def order_key(b: int) -> int:
     """Order-preserving map of a double's bits to a signed integer (an involution: the key's key is
