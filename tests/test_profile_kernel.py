@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
-from benchmarks.profile_kernel import Block, hot_blocks, offsets
+import sys
+
+import pytest
+
+from benchmarks.profile_kernel import Block, hot_blocks, main, offsets
 
 
 def test_samples_inside_the_kernel_become_offsets_and_the_rest_is_counted_outside() -> None:
@@ -18,3 +22,9 @@ def test_hot_blocks_join_near_samples_and_come_most_sampled_first() -> None:
     assert hot_blocks(counts, gap=10) == [Block(300, 300, 5), Block(0, 4, 3), Block(1000, 1000, 3),
                                           Block(100, 100, 1), Block(330, 330, 1)]
     assert hot_blocks({}, gap=96) == []
+
+
+def test_the_box_kernel_is_refused_for_astar_norm_before_anything_runs(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(sys, "argv", ["profile_kernel", "--kernel", "box", "--rule", "astar-norm"])
+    with pytest.raises(SystemExit, match="the box kernel is astar-po's"):
+        main()
