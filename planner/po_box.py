@@ -223,15 +223,23 @@ def _box_enter(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: in
                prv: np.ndarray, upos: np.ndarray, nu: int, n: int, live: bool, tl: tuple) -> int:
     """Cell ``v`` has joined the pool: a holder it dominates leaves the front (its criterion goes
     stale); above the box, or at a stale maximum, it is checked and raises the box (or holds the
-    maximum) or is listed. Returns ``U``'s size."""
+    maximum) or is listed. Returns ``U``'s size. (The holders it dominates as bits, ``stale`` written
+    only when one is set, the box test without branches: that took ``astar-po`` on ``mars`` to
+    0.948-0.956 of its time, lockstep of 300 pairs against ``stale |=`` at every entry and the
+    test's ``or``, scratch; 1.16 cells enter per expansion there.)"""
     nxt[n + v] = n + v  # its list of witnessed cells, empty: it has just (re)entered
     prv[n + v] = n + v
     a0, a1, a2, a3 = cn[v, 0], cn[v, 1], cn[v, 2], cn[v, 3]
-    for c in range(NCRIT):  # the holders' criteria are kept beside H: no lookup of the holder
-        stale[c] |= _dominates(a0, a1, a2, a3, hc[c, 0], hc[c, 1], hc[c, 2], hc[c, 3])
-    above = False
+    dominated = np.int64(0)  # the holders' criteria are kept beside H: no lookup of the holder
     for c in range(NCRIT):
-        above |= cn[v, c] > hc[c, c] or (stale[c] and cn[v, c] == hc[c, c])
+        dominated |= np.int64(_dominates(a0, a1, a2, a3, hc[c, 0], hc[c, 1], hc[c, 2], hc[c, 3])) << c
+    if dominated != 0:  # (seldom: no store otherwise)
+        for c in range(NCRIT):
+            stale[c] |= (dominated >> c) & 1 != 0
+    above = (a0 > hc[0, 0]) | (a1 > hc[1, 1]) | (a2 > hc[2, 2]) | (a3 > hc[3, 3])
+    if not above:
+        for c in range(NCRIT):
+            above |= stale[c] and cn[v, c] == hc[c, c]
     if not above:
         if live:
             tile_add(v, cn, tl)
