@@ -72,9 +72,11 @@ def order_key(b: int) -> int:
 
 
 @njit(cache=True, inline="always")
-def least(bits: np.ndarray, r: int, count: int) -> float:
-    """The least of the first ``count`` doubles of row ``r`` (``+inf`` if none); ``bits`` is the int64
-    view of their array. One vector pass over the keys (see the module docstring)."""
+def least(x: np.ndarray, r: int, count: int) -> float:
+    """The least of the first ``count`` doubles of row ``r`` of ``x`` (``+inf`` if none): one vector
+    pass over their keys (see the module docstring; the int64 view it makes costs nothing where
+    numba's reference counting is off, as in the kernels' helpers that call it)."""
+    bits = x.view(np.int64)
     lo = np.int64(INF_BITS)
     for i in range(count):
         lo = min(order_key(bits[r, i]), lo)
@@ -82,9 +84,10 @@ def least(bits: np.ndarray, r: int, count: int) -> float:
 
 
 @njit(cache=True, inline="always")
-def greatest_below(x: np.ndarray, bits: np.ndarray, r: int, count: int, bound: float) -> float:
+def greatest_below(x: np.ndarray, r: int, count: int, bound: float) -> float:
     """The greatest of the first ``count`` doubles of row ``r`` of ``x`` that are below ``bound``
-    (``-inf`` if none); ``bits`` is the int64 view of ``x``. One vector pass over the keys."""
+    (``-inf`` if none): one vector pass over their keys, as :func:`least`."""
+    bits = x.view(np.int64)
     top = np.int64(NEG_INF_KEY)
     for i in range(count):
         top = max(top, order_key(bits[r, i]) if x[r, i] < bound else np.int64(NEG_INF_KEY))

@@ -91,6 +91,7 @@ from planner.po_flat_pool import (
     _approx_scores,
     _count_at_most,
     _exact_score,
+    _first_at,
     _min_key,
     _opened,
     _pool_add,
@@ -137,15 +138,6 @@ def _check(v: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, l
     return _dominator(v, cn, x, pid, count, lohi, dirty)
 
 
-@njit(cache=True, inline="always")
-def _first_at(x: np.ndarray, c: int, start: int, count: int, value: float) -> int:
-    """The first position from ``start`` with ``x_c == value`` (``count`` if none): one vector pass."""
-    best = np.int64(0)
-    for i in range(start, count):
-        best = max(best, (count - i) * np.int64(x[c, i] == value))
-    return count - best
-
-
 @njit(cache=True, _nrt=False)
 def _rescan(c: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, lohi: np.ndarray,
             dirty: np.ndarray, hc: np.ndarray, hold: np.ndarray, nxt: np.ndarray, prv: np.ndarray, upos: np.ndarray,
@@ -155,9 +147,8 @@ def _rescan(c: int, cn: np.ndarray, x: np.ndarray, pid: np.ndarray, count: int, 
     unchecked (their witnesses are open: a leaving witness has its cells checked again). Returns
     ``U``'s size."""
     bound = np.inf
-    xbits = x.view(np.int64)
     while True:
-        top = greatest_below(x, xbits, c, count, bound)  # the largest x_c below bound
+        top = greatest_below(x, c, count, bound)
         if top == -np.inf:  # an empty pool
             hold[c] = -1
             return nu

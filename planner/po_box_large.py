@@ -55,10 +55,11 @@ from planner.po_flat_pool import (
     SCORE_SLACK,
     _approx_score,
     _exact_score,
+    _first_at,
     _narrowed_window,
 )
 from planner.po_flat_queue import QCELL, QEND, QHEAD, QSC, QSWIN, QVALID, nq_fill, nq_note, nq_off
-from planner.po_flat_tiles import BOUND, tile_add, tile_dominator, tile_remove
+from planner.po_flat_tiles import BOUND, FILL_CELLS, FILL_RETRIES, FILL_SKIPS, tile_add, tile_dominator, tile_remove
 
 
 @njit(cache=True, inline="always")
@@ -122,11 +123,8 @@ def _rescan_tiles(c: int, cn: np.ndarray, hc: np.ndarray, hold: np.ndarray, nxt:
         if na == 0:  # an empty pool
             hold[c] = -1
             return nu
-        top = greatest_below(box, box.view(np.int64), NCRIT + c, na, np.inf)
-        p = 0
-        while box[NCRIT + c, p] != top:
-            p += 1
-        t = act[p]
+        top = greatest_below(box, NCRIT + c, na, np.inf)
+        t = act[_first_at(box, NCRIT + c, 0, na, top)]
         i = 0
         while cn[tmem[t, i], c] != top:
             i += 1
@@ -189,12 +187,6 @@ def _queue_clear(p: int, pid: np.ndarray, upos: np.ndarray, qf: np.ndarray, qi: 
     return head + 1 == qi[QEND] or qf[QSC + head + 1] != qf[QSC + head]
 
 
-#: ``ti`` slots (:func:`planner.po_flat_tiles.new_tiles`) of :func:`tiles_pay`: the moving average of
-#: the cells in the tiles a fill from the tiles opened (times 16), the fills by the pass since the
-#: last by the tiles, and how many of those make it try the tiles again.
-FILL_CELLS, FILL_SKIPS, FILL_RETRIES = 3, 4, 5
-
-
 @njit(cache=True, inline="always")
 def tiles_pay(count: int, tl: tuple) -> bool:
     """Whether the queue's next fill goes through the tiles (:func:`_tile_fill`) rather than a pass
@@ -202,11 +194,11 @@ def tiles_pay(count: int, tl: tuple) -> bool:
     average), at twice a pass's cost per cell, and a bound per active tile, at 3, cost less than
     the pass; else every ``ti[FILL_RETRIES]``-th fill (the tiles' boxes tighten and loosen as the
     search goes). A fill it declines is counted (``ti[FILL_SKIPS]``). The weight per cell is the
-    lockstep's (``benchmarks/ab_kernel.py``, against 15, which warm numba loops at fixed states
-    had suggested: they timed the pass at half its cost inside the search): 2 took ``astar-po`` to
-    0.88-0.97 of its time on the goal map (5-7, 20-22, 60-62 M expansions) and to 0.83-0.93 on
-    the mars-like 1000x1000 map (1-3 and 3-5 M; the same tree against itself read 1.04); 1 read
-    1.06 there, 5 0.91-1.00. The weight per tile, 3 or 1, read the same."""
+    lockstep's (``benchmarks/ab_kernel.py``; warm numba loops of one fill at fixed states had
+    suggested 15, scratch): 2 took ``astar-po`` to 0.88-0.97 of its time on the goal map (5-7,
+    20-22, 60-62 M expansions) and to 0.83-0.93 on the mars-like 1000x1000 map (1-3 and 3-5 M;
+    the same tree against itself read 1.04); 1 read 1.06 there, 5 0.91-1.00. The weight per
+    tile, 3 or 1, read the same."""
     ti = tl[7]
     if ti[FILL_SKIPS] >= ti[FILL_RETRIES] or 2 * ti[FILL_CELLS] // 16 + 3 * ti[0] < count:
         return True
@@ -224,7 +216,7 @@ def _tile_bounds(box: np.ndarray, na: int, fr: np.ndarray, r0: float, r1: float,
     l0, l1, l2, l3 = fr[0, 0], fr[0, 1], fr[0, 2], fr[0, 3]
     for p in range(na):
         box[BOUND, p] = _approx_score(box, p, l0, l1, l2, l3, r0, r1, r2, r3)  # (rows 0-3: the lower corner)
-    return least(box.view(np.int64), BOUND, na)
+    return least(box, BOUND, na)
 
 
 @njit(cache=True, _nrt=False)
@@ -243,10 +235,7 @@ def _tile_fill(pid: np.ndarray, pord: np.ndarray, pos: np.ndarray, x: np.ndarray
     sixteen-fold while more than :data:`planner.po_flat_pool.FILL_CAP` lie within it, as in the vector
     pass's fill (:func:`planner.po_flat_pool._narrowed_window`)."""
     tmem, tcnt, act, box, na = tl[1], tl[2], tl[4], tl[6], tl[7][0]
-    least = _tile_bounds(box, na, fr, r0, r1, r2, r3)
-    first = 0
-    while box[BOUND, first] != least:
-        first += 1
+    first = _first_at(box, BOUND, 0, na, _tile_bounds(box, na, fr, r0, r1, r2, r3))
     window = qf[QSWIN]
     kept = 0
     opened = 0
@@ -292,12 +281,11 @@ def _refresh_tiles(cn: np.ndarray, lohi: np.ndarray, dirty: np.ndarray, nxt: np.
     at it, the cells of ``U`` at it (a cell of ``U`` at the minimum has its witness there too),
     and so on down their lists (``tmp``: the stack of cells whose lists are still to walk)."""
     tmem, tcnt, act, box, na = tl[1], tl[2], tl[4], tl[6], tl[7][0]
-    bits = box.view(np.int64)
     n = cn.shape[0]  # (the lists' sentinels: n + cell)
     for c in range(NCRIT):
         if dirty[c] == CLEAN:
             continue
-        low = least(bits, c, na)
+        low = least(box, c, na)
         top = 0
         for p in range(na):
             if box[c, p] == low:

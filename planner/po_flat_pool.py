@@ -118,6 +118,15 @@ def _count_at_most(buf: np.ndarray, count: int, limit: float) -> int:
 
 
 @njit(cache=True, inline="always")
+def _first_at(x: np.ndarray, r: int, start: int, count: int, value: float) -> int:
+    """The first position from ``start`` with ``x[r, p] == value`` (``count`` if none): one vector pass."""
+    best = np.int64(0)
+    for i in range(start, count):
+        best = max(best, (count - i) * np.int64(x[r, i] == value))
+    return count - best
+
+
+@njit(cache=True, inline="always")
 def _exact_score(x: np.ndarray, i: int, lohi: np.ndarray) -> float:
     """The reference's score of member ``i``: ``sum((x - lo) / span)`` over the criteria with a span
     (:func:`planner.po_flat_queue.norm_term`)."""

@@ -32,12 +32,12 @@ so the tiles change no choice of the search. The grid's width is read off the su
 State (:func:`new_tiles`): ``(tof, tmem, tcnt, tslot, act, apos, box, ti, flags, words)`` with
 ``tof[v]`` the tile of cell ``v``, ``tmem[t, :tcnt[t]]`` the member cells of tile ``t`` and
 ``tslot[v]`` the slot of ``v`` there, ``act[:ti[0]]`` the tiles with members and ``apos[t]`` the
-position of ``t`` there, ``box[:4, p]`` / ``box[4:8, p]`` the exact lower / upper corner of the active
-tile at position ``p`` (columns by position, so one vector pass tests every box; ``box[BOUND]``
-is scratch), ``ti[1]`` the
-front size from which the tiles hold the front, ``ti[2]`` whether they do, ``ti[3:6]`` the box
-kernel's choice of fill (:func:`planner.po_box_large.tiles_pay`), and ``flags`` (with
-its int64 view ``words``, eight flags a word) the boxes a query has to open.
+position of ``t`` there, ``box[:4, p]`` / ``box[4:8, p]`` the exact lower / upper corner of the
+active tile at position ``p`` (columns by position, so one vector pass tests every box;
+``box[BOUND]`` is scratch), ``ti[1]`` the front size from which the tiles hold the front, ``ti[2]``
+whether they do, ``ti[3:6]`` the box kernel's choice of fill (:data:`FILL_CELLS` ...,
+:func:`planner.po_box_large.tiles_pay`), and ``flags`` (with its int64 view ``words``, eight flags
+a word) the boxes a query has to open.
 """
 
 from __future__ import annotations
@@ -68,6 +68,10 @@ def grid_width(succ: np.ndarray) -> int:
 #: The box kernel's queue fills by the open list's pass between two by the tiles, at most, while the
 #: tiles do not pay (:func:`planner.po_box_large.tiles_pay`; 0: always the tiles, as tests ask).
 FILL_RETRY = 32
+#: ``ti`` slots of :func:`planner.po_box_large.tiles_pay`: the moving average of the cells in the
+#: tiles a fill from the tiles opened (times 16), the fills by the pass since the last by the tiles,
+#: and how many of those make it try the tiles again.
+FILL_CELLS, FILL_SKIPS, FILL_RETRIES = 3, 4, 5
 #: Front size from which dominance queries go through the tiles instead of one pass over the front
 #: (:mod:`planner.po_flat_front`).
 TILES_FROM = 256
@@ -85,9 +89,11 @@ def new_tiles(n: int, width: int, tiles_from: int = TILES_FROM, side: int = TILE
     tof = ((cells // width) // side * cols + (cells % width) // side).astype(np.int32)
     ntiles = int(tof.max()) + 1 if n else 1
     flags = np.zeros((2, (ntiles + 7) // 8 * 8), np.int8)
+    ti = np.zeros(FILL_RETRIES + 1, np.int64)  # the slots of the module docstring
+    ti[1], ti[FILL_RETRIES] = tiles_from, fill_retry
     return (tof, np.empty((ntiles, side * side), np.int32), np.zeros(ntiles, np.int32), np.empty(n, np.int32),
             np.empty(ntiles, np.int32), np.full(ntiles, -1, np.int32), np.empty((BOUND + 1, ntiles)),
-            np.array([0, tiles_from, 0, 0, 0, fill_retry], np.int64), flags, flags.view(np.int64))
+            ti, flags, flags.view(np.int64))
 
 
 @njit(cache=True, inline="always")

@@ -12,12 +12,12 @@ from planner.bits import bits_float, float_bits, greatest_below, least, order_ke
 
 @njit(cache=True)
 def _least(x: np.ndarray, r: int, count: int) -> float:
-    return least(x.view(np.int64), r, count)
+    return least(x, r, count)
 
 
 @njit(cache=True)
 def _greatest_below(x: np.ndarray, r: int, count: int, bound: float) -> float:
-    return greatest_below(x, x.view(np.int64), r, count, bound)
+    return greatest_below(x, r, count, bound)
 
 
 @njit(cache=True)
